@@ -44,7 +44,9 @@ def test_stream_seven_axes_in_lockstep(bus_pair, axes, joint_limits):
     enc = validate_trajectory(names, t, pos, vel, axes, joint_limits)
     assert enc.n_records > 3 * 60  # needs several refills
     sims, drives = make_rig(master, device, axes, enc, following_error=5000)
-    streamer = IpmStreamer(drives, STREAM_IPM_PARAMETERS)
+    streamer = IpmStreamer(
+        drives, STREAM_IPM_PARAMETERS, counts_per_rev=[a.counts_per_rev for a in axes]
+    )
     with SimClock(sims):
         assert streamer.run(enc, loop_period=LOOP_PERIOD)
     for j, (sim, drive) in enumerate(zip(sims, drives)):
@@ -72,7 +74,9 @@ def test_stream_stops_with_the_drive_fault(bus_pair, axes, joint_limits):
     )  # legs a and b only
     sims, drives = make_rig(master, device, axes[:2], enc, following_error=200)
     sims[1].set_jammed()  # leg_b cannot move: following error
-    streamer = IpmStreamer(drives, STREAM_IPM_PARAMETERS)
+    streamer = IpmStreamer(
+        drives, STREAM_IPM_PARAMETERS, counts_per_rev=[a.counts_per_rev for a in axes]
+    )
     with SimClock(sims):
         with pytest.raises(DriveFault) as info:
             streamer.run(enc, loop_period=LOOP_PERIOD)

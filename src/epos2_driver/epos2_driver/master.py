@@ -1304,8 +1304,11 @@ class IpmStreamer:
         own recent reports overrule the clock: when every drive is known to hold more
         (:meth:`~.flow.FlowController.fill_lower_bound`, e.g. a report of 16 or more records
         a few ms ago), a drive whose interpolation runs behind the host's clock is not taken
-        for a sender that fell behind. Safe to call from another thread (the driver's monitor
-        does); does nothing unless :meth:`run` is streaming.
+        for a sender that fell behind; nor is one whose reported positions lie where the
+        records sent still cover at least :data:`MIN_QUEUED_RECORDS` (:meth:`drive_time`,
+        asked only when the clock and the fill reports find too few). Safe to call from
+        another thread (the driver's monitor does); does nothing unless :meth:`run` is
+        streaming.
 
         Raises:
             FlowControlError: the driver cannot keep up.
@@ -1325,6 +1328,17 @@ class IpmStreamer:
         consumed = int(np.searchsorted(point_times, elapsed, side="right"))
         queued = sent - consumed
         if queued < MIN_QUEUED_RECORDS and reported <= MIN_QUEUED_RECORDS:
+            # Second opinion before stopping the axes: where the drives' reported positions
+            # put them on the trajectory (drive_time). Drives that run behind the host's
+            # clock (the start SYNC late, a simulated drive on a loaded host) have consumed
+            # fewer records than the clock says; only when their positions agree is the
+            # sender behind.
+            tau = self.drive_time(now) if self._per_ms.size else None
+            if tau is not None:
+                at_drives = int(np.searchsorted(point_times, tau / 1000.0, side="right"))
+                if sent - at_drives >= MIN_QUEUED_RECORDS:
+                    return
+                queued = min(queued, sent - at_drives)
             raise FlowControlError(
                 f"the driver cannot keep up: about {max(queued, 0)} records left in the drives' "
                 f"FIFOs {elapsed:.3f} s into the motion ({sent} of {n_points + 1} records sent)"
