@@ -1,0 +1,137 @@
+"""The user guide's example clients (docs/examples/) work against the installed nodes.
+
+Each example runs as a user would run it (``python docs/examples/<name>.py``, a process of
+its own) against the installed executables on this module's ROS_DOMAIN_ID: ``ik_client.py``
+against ``ik_server``; ``move_tool.py`` against ``epos2_driver_sim`` (seven simulated drives,
+autostarted and homed) and ``trajectory_server``, there and back.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from ros_helpers import NodeProcess, share  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+from test_trajectory_server_client import (  # noqa: E402
+    STARVED,
+    ServerClient,
+    call,
+    own_domain,
+    server_process,
+)
+
+from hybrid_kinematics import load_robot  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples"
+#: Runs of move_tool.py allowed when the simulated drives lost time (see STARVED).
+ATTEMPTS = 3
+
+
+def run_example(name: str, *args: str, timeout: float = 90.0) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ),
+    )
+
+
+@pytest.fixture(scope="module")
+def domain():
+    patch = own_domain(41)
+    yield
+    patch.undo()
+
+
+def test_ik_client_gets_fk_then_ik_and_the_joints_reach_the_pose(domain, tmp_path):
+    params = share("hybrid_description") / "config" / "robot.yaml"
+    server = NodeProcess(
+        "hybrid_kinematics", "ik_server", ["--ros-args", "--params-file", str(params)], tmp_path
+    )
+    try:
+        done = run_example("ik_client.py")
+    finally:
+        server.stop()
+    assert done.returncode == 0, f"{done.stdout}\n{done.stderr}\n--- server:\n{server.output()}"
+    robot = load_robot()
+    home_tool = robot.forward(robot.home_joints)[:3, 3]
+    lines = done.stdout.splitlines()
+    assert lines[0] == (
+        f"tool0 at home: x={home_tool[0]:.4f} y={home_tool[1]:.4f} z={home_tool[2]:.4f} m "
+        "(frame base_link)"
+    )
+    joints_line = next(line for line in lines if line.startswith("joints for y + 0.05 m:"))
+    values = dict(item.split("=") for item in joints_line.split(": ", 1)[1].split(", "))
+    assert list(values) == list(robot.joint_names)
+    q = np.array([float(v) for v in values.values()])
+    T = robot.forward(q)
+    target = home_tool + np.array([0.0, 0.05, 0.0])
+    # printed to 5 decimals: a leg error of 5e-6 m moves the tool by well under 0.1 mm
+    assert np.linalg.norm(T[:3, 3] - target) < 1e-4
+    assert any(line.startswith("inverse condition: ") for line in lines)
+
+
+def test_ik_client_says_when_no_server_runs(domain):
+    done = run_example("ik_client.py")
+    assert done.returncode == 1
+    assert "/ik_server/compute_fk is not available: is ik_server running?" in done.stdout
+
+
+@pytest.fixture(scope="module")
+def stack(domain, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("examples")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node("examples_test_client", context=ctx)
+    driver = NodeProcess(
+        "epos2_sim",
+        "epos2_driver_sim",
+        ["--ros-args", "-p", f"can_channel:=examples-{os.getpid()}", "-p", "autostart:=true"],
+        log_dir=tmp,
+    )
+    server = server_process(tmp)
+    client = ServerClient(node)
+    try:
+        client.wait_until_up(driver)
+        client.wait_for_server(server)
+        client.wait_for(lambda: client.state() == "active", 30.0, "the driver active")
+        yield client, driver, server
+    finally:
+        server.stop()
+        driver.stop()
+        client.close()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
+def test_move_tool_goes_there_and_back(stack):
+    client, driver, server = stack
+    robot = load_robot()
+    for dy in (0.02, -0.02):
+        for attempt in range(ATTEMPTS):
+            # a relative goal: from wherever a spoiled attempt left the tool
+            before = robot.forward(client.standstill())[:3, 3]
+            done = run_example("move_tool.py", str(dy))
+            if done.returncode == 0 or not any(text in done.stdout for text in STARVED):
+                break
+            print(f"attempt {attempt + 1}: the simulated drives lost time; again")
+            assert call(client.node, client.recover, Trigger.Request(), timeout=20.0).success
+            client.standstill()
+        assert done.returncode == 0, (
+            f"{done.stdout}\n{done.stderr}\n--- server:\n{server.output()[-3000:]}"
+            f"\n--- driver:\n{driver.output()[-3000:]}"
+        )
+        assert "SUCCEEDED: code 1" in done.stdout
+        progress = [
+            float(line.split("%")[0]) for line in done.stdout.splitlines() if "% done" in line
+        ]
+        assert len(progress) >= 3 and progress == sorted(progress), done.stdout
+        after = robot.forward(client.standstill())[:3, 3]
+        np.testing.assert_allclose(after - before, [0.0, dy, 0.0], atol=5e-4)
