@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hybrid_bringup</name>
+  <version>0.1.0</version>
+  <description>Bring-up of the 3+4 hybrid robot stack from one YAML file, the paper's straight-line experiment end to end through DDS and CAN on simulated drives (demo), and rosbag2 MCAP bag record, info and replay tools.</description>
+  <maintainer email="maintainers@exechon-robotics.org">Exechon Robotics Maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <!-- exec_depend entries must match the imports exactly (tests/package_deps.py) -->
+  <exec_depend>rclpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
