@@ -9,6 +9,7 @@
 
   <!-- exec_depend entries must match the imports exactly (tests/package_deps.py) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
