@@ -148,9 +148,11 @@ def plan_processes(
             except BringupConfigError as exc:
                 raise BringupConfigError(f"nodes.{name}.parameter_files[{i}]: {exc}") from None
             args += ["--params-file", str(path)]
-        generated = param_dir / f"{name}.yaml"
-        generated.write_text(parameter_file_text(params))
-        args += ["--params-file", str(generated), *node.ros_args]
+        if params:
+            generated = param_dir / f"{name}.yaml"
+            generated.write_text(parameter_file_text(params))
+            args += ["--params-file", str(generated)]
+        args += list(node.ros_args)
         package, executable = {
             "driver": config.transport.driver_package,
             "ik_server": ("hybrid_kinematics", "ik_server"),
