@@ -10,6 +10,10 @@
   <!-- exec_depend entries must match the imports exactly (tests/package_deps.py) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-ruamel.yaml</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

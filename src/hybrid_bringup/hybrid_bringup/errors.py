@@ -1,0 +1,62 @@
+"""Exceptions of hybrid_bringup, all derived from :class:`BringupError`."""
+
+from __future__ import annotations
+
+__all__ = [
+    "BringupError",
+    "BagError",
+    "BagExistsError",
+    "BagReadError",
+    "InterfaceNotFoundError",
+    "ReplayOptionError",
+]
+
+
+class BringupError(Exception):
+    """Base class of every error of hybrid_bringup."""
+
+
+class BagError(BringupError):
+    """A rosbag2 bag cannot be written, read or replayed (the message says why)."""
+
+
+class BagExistsError(BagError):
+    """The output folder of a recording exists already (it is never overwritten).
+
+    Attributes:
+        path: the folder.
+    """
+
+    def __init__(self, path: object) -> None:
+        self.path = path
+        super().__init__(
+            f"output folder {path} exists already: give a new folder (-o), nothing is overwritten"
+        )
+
+
+class BagReadError(BagError):
+    """A folder or file that is not a readable rosbag2 bag (missing, no metadata, corrupt).
+
+    Attributes:
+        path: what was given.
+    """
+
+    def __init__(self, path: object, reason: str) -> None:
+        self.path = path
+        super().__init__(f"{path}: {reason}")
+
+
+class InterfaceNotFoundError(BagError):
+    """A message type whose definition (``.msg``/``.srv``/``.action``) is not installed.
+
+    Attributes:
+        msgtype: the type, e.g. ``"hybrid_interfaces/msg/MotionStatus"``.
+    """
+
+    def __init__(self, msgtype: str, reason: str) -> None:
+        self.msgtype = msgtype
+        super().__init__(f"message type {msgtype}: {reason}")
+
+
+class ReplayOptionError(BagError):
+    """A replay option that cannot be honoured (rate, topics, start offset, clock rate)."""
