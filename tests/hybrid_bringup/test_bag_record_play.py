@@ -1,0 +1,223 @@
+"""bag_record and bag_play through DDS, as installed executables (localhost, this process's
+ROS_DOMAIN_ID): a latched message published before the recorder started is recorded, every
+message's bytes are stored as sent, SIGINT closes a readable bag; replay at rate 1 and 2
+keeps the recorded spacing (tolerance below), delivers the same bytes, and --clock drives
+/clock from the bag's time; bad arguments get exit code 2 and one line.
+"""
+
+import signal
+import time
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from ros_helpers import NodeProcess  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from hybrid_bringup.bags import BagReader  # noqa: E402
+from hybrid_interfaces.msg import MotionStatus  # noqa: E402
+
+JS, STATUS = "/bagtest/joint_states", "/bagtest/motion_status"
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+N, PERIOD = 25, 0.04  # joint states sent, s between them
+#: Replay timing tolerance: every interval between two received messages within 25 ms of
+#: the recorded interval / rate, the whole span within 40 ms (loaded 2-core machine).
+INTERVAL_TOL, SPAN_TOL = 0.025, 0.040
+
+
+class Client:
+    def __init__(self):
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("bag_test_client", context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def spin_until(self, predicate, timeout, what, proc=None):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.005)
+            if predicate():
+                return
+        pytest.fail(f"timed out waiting for {what}" + (f":\n{proc.output()}" if proc else ""))
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = Client()
+    yield c
+    c.close()
+
+
+@pytest.fixture(scope="module")
+def recorded(client, tmp_path_factory):
+    """Record a latched status (sent before the recorder ran) and N joint states."""
+    tmp = tmp_path_factory.mktemp("bag")
+    node = client.node
+    status_pub = node.create_publisher(MotionStatus, STATUS, LATCHED)
+    status = serialize_message(MotionStatus(state=MotionStatus.FINISHED, reason="latched"))
+    status_pub.publish(status)  # published as bytes: received exactly as these
+    js_pub = node.create_publisher(JointState, JS, 10)
+    bag = tmp / "rec"
+    rec = NodeProcess("hybrid_bringup", "bag_record", ["-o", str(bag), JS, STATUS], log_dir=tmp)
+    try:
+        client.spin_until(
+            lambda: rec.output().count("subscribed to") == 2, 20.0, "subscriptions", rec
+        )
+        client.spin_until(lambda: js_pub.get_subscription_count() > 0, 10.0, "match", rec)
+        client.spin(0.3)
+        sent = []
+        for i in range(N):
+            msg = JointState(name=["leg_a", "tool_roll"], position=[0.3 + 1e-3 * i, 0.01 * i])
+            msg.header.stamp.sec = 100 + i
+            data = serialize_message(msg)
+            js_pub.publish(data)
+            sent.append(data)
+            client.spin(PERIOD)
+        client.spin(0.5)
+        rec.proc.send_signal(signal.SIGINT)
+        code = rec.wait(15.0)
+    finally:
+        rec.stop()
+    out = rec.log_path.read_text()
+    node.destroy_publisher(js_pub)
+    node.destroy_publisher(status_pub)
+    return bag, code, out, status, sent
+
+
+def test_the_recorder_says_what_it_records_and_closes_on_sigint(recorded):
+    bag, code, out, _, _ = recorded
+    assert code == 0, out
+    assert f"recording to {bag}" in out
+    assert (
+        f"subscribed to {STATUS} [hybrid_interfaces/msg/MotionStatus] (reliable, "
+        "transient_local)" in out
+    )
+    assert f"subscribed to {JS} [sensor_msgs/msg/JointState] (reliable, volatile)" in out
+    assert f"closed {bag}: {N + 1} messages on 2 topics" in out
+    assert (bag / "metadata.yaml").is_file()
+
+
+def test_the_bag_holds_the_bytes_sent_including_the_latched_one(recorded):
+    bag, _, _, status, sent = recorded
+    with BagReader(bag) as reader:
+        assert reader.version == 9 and reader.storage == "mcap"
+        got = {JS: [], STATUS: []}
+        for m in reader.messages():
+            got[m.topic].append(m)
+        topics = reader.topics()
+    assert [m.data for m in got[STATUS]] == [status]
+    assert [m.data for m in got[JS]] == sent
+    assert topics[STATUS].qos[0].durability == "transient_local"
+    # receive times follow the sending period
+    stamps = [m.stamp_ns * 1e-9 for m in got[JS]]
+    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    assert all(0.0 < g < PERIOD + 0.05 for g in gaps), gaps
+
+
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_play_keeps_the_recorded_timing_and_bytes(recorded, client, tmp_path, rate):
+    bag, _, _, status, sent = recorded
+    with BagReader(bag) as reader:
+        recorded_times = [m.stamp_ns * 1e-9 for m in reader.messages(topics=[JS])]
+    arrivals, statuses = [], []
+    sub = client.node.create_subscription(
+        JointState, JS, lambda d: arrivals.append((time.monotonic(), d)), 100, raw=True
+    )
+    ssub = client.node.create_subscription(
+        MotionStatus, STATUS, statuses.append, LATCHED, raw=True
+    )
+    args = [str(bag), "--rate", str(rate), "--wait-for-subscribers", "10"]
+    play = NodeProcess("hybrid_bringup", "bag_play", args, log_dir=tmp_path)
+    try:
+        client.spin_until(lambda: not play.alive(), 30.0, "bag_play to end", play)
+        client.spin(0.3)
+        assert play.wait(1.0) == 0, play.output()
+    finally:
+        play.stop()
+        client.node.destroy_subscription(sub)
+        client.node.destroy_subscription(ssub)
+    assert f"done: {N + 1} messages published" in play.log_path.read_text()
+    assert [d for _, d in arrivals] == sent and statuses == [status]
+    t = [a for a, _ in arrivals]
+    want = [(b - a) / rate for a, b in zip(recorded_times, recorded_times[1:])]
+    got = [b - a for a, b in zip(t, t[1:])]
+    errors = [abs(g - w) for g, w in zip(got, want)]
+    print(f"rate {rate}: largest interval error {max(errors) * 1e3:.1f} ms")
+    assert max(errors) < INTERVAL_TOL, (errors, got, want)
+    span = (recorded_times[-1] - recorded_times[0]) / rate
+    assert abs((t[-1] - t[0]) - span) < SPAN_TOL
+
+
+def test_clock_drives_clock_from_the_bags_time(recorded, client, tmp_path):
+    bag, _, _, _, _ = recorded
+    with BagReader(bag) as reader:
+        start, end = reader.start_ns, reader.end_ns
+    ticks = []
+    sub = client.node.create_subscription(
+        Clock, "/clock", lambda m: ticks.append((time.monotonic(), m.clock)), 100
+    )
+    args = [
+        str(bag),
+        "--clock",
+        "50",
+        "--rate",
+        "2",
+        "--topics",
+        JS,
+        "--wait-for-subscribers",
+        "10",
+    ]
+    play = NodeProcess("hybrid_bringup", "bag_play", args, log_dir=tmp_path)
+    try:
+        client.spin_until(lambda: not play.alive(), 30.0, "bag_play to end", play)
+        client.spin(0.3)
+        assert play.wait(1.0) == 0, play.output()
+    finally:
+        play.stop()
+        client.node.destroy_subscription(sub)
+    stamps = [c.sec * 1_000_000_000 + c.nanosec for _, c in ticks]
+    assert stamps and all(b > a for a, b in zip(stamps, stamps[1:]))
+    # the bag's first message's time, then up to (just past) its last
+    first_js = start  # the latched status is the bag's first message, /joint_states later
+    assert stamps[0] >= first_js and stamps[-1] >= end - 1
+    # 50 Hz of wall time, bag time at twice the wall time
+    wall = ticks[-1][0] - ticks[0][0]
+    assert len(ticks) == pytest.approx(wall * 50 + 1, rel=0.15)
+    assert (stamps[-1] - stamps[0]) * 1e-9 == pytest.approx(2 * wall, rel=0.1, abs=0.05)
+
+
+def test_bad_arguments_exit_2_with_one_line(recorded, tmp_path):
+    bag, _, _, _, _ = recorded
+    cases = [
+        ("bag_record", ["-o", str(bag), JS], "exists already"),
+        ("bag_play", [str(tmp_path / "nope")], "no such bag folder"),
+        ("bag_play", [str(bag), "--rate", "0"], "--rate 0.0: must be a positive number"),
+        ("bag_play", [str(bag), "--topics", "/nope"], "/nope not in the bag"),
+        ("bag_info", [str(tmp_path)], "no metadata.yaml"),
+    ]
+    for exe, args, words in cases:
+        proc = NodeProcess("hybrid_bringup", exe, args, log_dir=tmp_path)
+        try:
+            assert proc.wait(20.0) == 2, proc.output()
+        finally:
+            proc.stop()
+        out = proc.log_path.read_text()
+        assert words in out and "Traceback" not in out, out
