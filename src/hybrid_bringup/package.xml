@@ -18,6 +18,9 @@
   <exec_depend>hybrid_kinematics</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-ruamel.yaml</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
