@@ -10,6 +10,12 @@
   <!-- exec_depend entries must match the imports exactly (tests/package_deps.py) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- the demo's report: plots, the kinematics, the description's scalings, the driver's
+       protocol codecs (PVT records, EMCY codes, PDO layout) -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>hybrid_description</exec_depend>
+  <exec_depend>hybrid_kinematics</exec_depend>
+  <exec_depend>epos2_driver</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
