@@ -21,6 +21,11 @@
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- the demo's report: plots, the kinematics, the description's scalings, the driver's
+       protocol codecs (PVT records, EMCY codes, PDO layout) -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>hybrid_description</exec_depend>
+  <exec_depend>epos2_driver</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
