@@ -166,13 +166,20 @@ def run_demo(
                 raise DemoError(f"error code {outcome.error_code}: {outcome.message}")
         step("stop")
         client.close()
+        stopping = time.monotonic()
         report = supervisor.stop()
         if not report.clean:
             bad = {n: c for n, c in report.returncodes.items() if c != 0}
             raise DemoError(f"not every process stopped cleanly (exit statuses {bad})")
-        log("demo: the stack stopped (drives halted and powered off, bus and bag closed)")
+        log(
+            "demo: the stack stopped (drives halted and powered off, bus closed"
+            + (", bag closed" if config.record.enabled else "")
+            + f") in {time.monotonic() - stopping:.1f} s"
+        )
         step("report")
+        reporting = time.monotonic()
         result.summary = _write_report(out_dir, can_log, result.moves, robot)
+        log(f"demo: report written in {time.monotonic() - reporting:.1f} s")
     except Interrupted:
         result.exit_code, result.failed_step = EXIT_INTERRUPTED, step.name
         result.error = "interrupted (SIGINT / SIGTERM)"
@@ -353,16 +360,43 @@ def format_summary(result: DemoResult) -> str:
     text = summary_table(
         rows, ["move", "length mm", "planned s", "wall s", "final error mm", "result"]
     )
-    scalars = [(k, v) for k, v in result.summary.items() if isinstance(v, (bool, int, float, str))]
-    if scalars:
-        text += "\n" + "\n".join(f"{k}: {_fmt(v)}" for k, v in scalars)
+    summary = result.summary
+    if summary:
+        text += "\n" + "\n".join(_summary_lines(summary))
     return text
 
 
-def _fmt(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
+def _summary_lines(summary: Dict[str, Any]) -> List[str]:
+    """The report's key numbers (summary.json has them all)."""
+    lines = []
+    frames = summary.get("frames") or {}
+    if frames:
+        lines.append(
+            f"CAN frames: {frames.get('total')} ({frames.get('sent')} sent by the master, "
+            f"{frames.get('received')} by the drives)"
+        )
+    points = summary.get("pvt_points")
+    if isinstance(points, dict) and points:
+        values = sorted(set(points.values()))
+        lines.append(f"PVT points per drive: {', '.join(str(v) for v in values)}")
+    if "buffer_underflows" in summary:
+        lines.append(f"buffer underflows: {summary['buffer_underflows']}")
+    deviation = summary.get("largest_deviation") or {}
+    if deviation:
+        commanded, actual = deviation.get("commanded_m"), deviation.get("actual_m")
+        lines.append(
+            "largest deviation from the line: commanded "
+            + (f"{commanded * 1000:.4f} mm" if commanded is not None else "-")
+            + ", simulated actual "
+            + (f"{actual * 1000:.3f} mm" if actual is not None else "-")
+        )
+    moves = summary.get("moves") or {}
+    if isinstance(moves, dict) and moves:
+        last_name, last = list(moves.items())[-1]
+        error = last.get("final_position_error_m") if isinstance(last, dict) else None
+        if error is not None:
+            lines.append(f"final pose error ({last_name}): {error * 1000:.3f} mm")
+    return lines
 
 
 def print_result(result: DemoResult, out_dir: Path, log: Callable[[str], None] = print) -> None:
