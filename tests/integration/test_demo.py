@@ -12,6 +12,7 @@ the run is left; a bad bring-up file ends with exit 2 and the key named.
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -21,6 +22,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from epos2_node_client import frames_of, read_can_log  # noqa: E402
 from ros_helpers import executable  # noqa: E402
 from test_trajectory_server_client import own_domain  # noqa: E402
 
@@ -147,6 +149,40 @@ def test_the_bag_holds_the_four_topics(run):
 def test_no_process_of_the_run_is_left(run):
     proc, out, domain = run
     assert leftovers(domain) == []
+
+
+def test_ctrl_c_mid_line_stops_the_stack_and_leaves_no_process(tmp_path):
+    domain = own_domain(43)
+    out = tmp_path / "out"
+    log = tmp_path / "demo.log"
+    try:
+        with open(log, "w") as f:
+            proc = subprocess.Popen(
+                [str(executable("hybrid_bringup", "demo")), str(out)],
+                stdout=f,
+                stderr=subprocess.STDOUT,
+                env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            )
+            end = time.monotonic() + TIMEOUT
+            while "move 2/3 line" not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < end, log.read_text()
+                time.sleep(0.1)
+            time.sleep(0.8)  # into the line's motion
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=60) == 130, log.read_text()
+        text = log.read_text()
+        assert "demo: SIGINT: stopping the stack" in text
+        assert "demo: interrupted during step 'move line'" in text
+        assert leftovers(os.environ["ROS_DOMAIN_ID"]) == []
+    finally:
+        domain.undo()
+    # the drives were halted, then powered off, and the CAN log closed with it
+    frames = read_can_log(out / "can.log")
+    for node_id in range(1, 8):
+        halts = frames_of(frames, 0x400 + node_id, bytes([0x0F, 0x01]))
+        offs = frames_of(frames, 0x600 + node_id, bytes([0x2B, 0x40, 0x60, 0x00, 0x06, 0x00]))
+        assert halts and offs and offs[-1] > halts[-1], node_id
+    assert not (out / "summary.json").exists()
 
 
 def test_a_bad_config_ends_with_exit_2_naming_the_key(tmp_path):

@@ -405,6 +405,11 @@ def print_result(result: DemoResult, out_dir: Path, log: Callable[[str], None] =
         log(format_summary(result))
     if result.exit_code == EXIT_OK:
         log(f"demo: done in {result.wall_time:.1f} s; outputs in {out_dir}")
+    elif result.exit_code == EXIT_INTERRUPTED:
+        log(
+            f"demo: interrupted during step '{result.failed_step}': the stack is stopped, "
+            f"no report written"
+        )
     else:
         log(f"demo: FAILED at step '{result.failed_step}': {result.error}")
         print(f"demo: error: step '{result.failed_step}': {result.error}", file=sys.stderr)
