@@ -12,6 +12,7 @@ nodes:
       autostart: true
       heartbeat_timeout: 1.0
       status_timeout: 0.5
+      master_heartbeat_timeout: 1.0   # the simulated drives' watch of the master's heartbeat
   ik_server: {}
   trajectory_server:
     parameters:
