@@ -248,3 +248,17 @@ def test_segment_distances():
     pts = np.array([[0.0, 0.5, 0.0], [0.3, 0.5, 0.4], [0.0, -1.0, 0.0], [0.0, 2.0, 0.1]])
     np.testing.assert_allclose(segment_distances(pts, a, b), [0.0, 0.5, 1.0, math.hypot(1, 0.1)])
     np.testing.assert_allclose(segment_distances(pts[:1], a, a), [0.5])
+
+
+def test_node_ids_map_to_joints_with_the_descriptions_scaling():
+    jm = JointMap(ROBOT.description, node_ids=[11, 12, 13, 14, 15, 16, 17])
+    assert jm.joint_of(13) == 2 and jm.joint_names[2] == "leg_c"
+    with pytest.raises(PvtDecodeError, match="node 1 is not one of the robot's drives"):
+        jm.joint_of(1)
+    with pytest.raises(PvtDecodeError, match="names a node twice"):
+        JointMap(ROBOT.description, node_ids=[1, 1, 2, 3, 4, 5, 6])
+    # the conventions' leg formula: qc = (q_sync - q) / (0.005 / (2000 * 9)), q_sync(A) = 0.242
+    q = jm.positions(np.array([[-208800.0, 0, 0, 0, 0, 0, 0]]))
+    assert q[0, 0] == pytest.approx(0.242 + 208800 * 0.005 / 18000)
+    v = jm.velocities(np.array([[-3780.0, 0, 0, 0, 0, 0, 0]]))
+    assert v[0, 0] == pytest.approx(3780 / 60 / 9 * 0.005)

@@ -14,6 +14,11 @@ each side, against the frames' log times. The accelerations are the commanded on
 second difference of whole counts at log times that jitter by milliseconds (the simulated
 drives share one thread with the driver's process) is noise, not the drives' acceleration.
 The velocity and acceleration axes show the limits (dashed) with a margin.
+
+Time runs from the IPM start (the SYNC after the drives' start controlword) on the host's
+clock, the log's. The commanded curve is on the drives' interpolation clock from there. The
+simulated drives step from one thread of the driver's process: on a loaded machine their
+clock loses time against the host's, and their actual curve then lags and stretches.
 """
 
 from __future__ import annotations
@@ -225,7 +230,7 @@ def _per_joint(
     flat[0].legend(loc="best", fontsize=7)
     flat[-1].axis("off")
     for ax in axes[-1]:
-        ax.set_xlabel("time from the first PVT knot [s]")
+        ax.set_xlabel("time from the IPM start [s] (host clock)")
     axes[-2, 1].xaxis.set_tick_params(labelbottom=True)
     axes[-2, 1].set_xlabel("time from the first PVT knot [s]")
     fig.suptitle(title, fontsize=10)
