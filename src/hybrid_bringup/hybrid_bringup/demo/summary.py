@@ -41,7 +41,9 @@ key                                             unit     meaning
 ``start_position_m``, ``goal_position_m``       m        tool0 [x, y, z] in base_link
 ``planned_duration_s``                          s        the planned trajectory's duration
 ``wall_duration_s``                             s        goal sent -> result received
-``knots_duration_s``                            s        time span of the PVT knots sent
+``knots_duration_s``                            s        time span of the PVT knots sent (the
+                                                         driver's hold knots before the
+                                                         motion included)
 ``pvt_points``                                  records  per joint, end records apart
 ``pvt_sequences``                               -        PVT sequences (streams) sent
 ``frames_sent``, ``frames_sent_by_kind``        frames   the master's frames during the move
