@@ -42,7 +42,11 @@ TOPICS = {
 
 
 def leftovers(domain: str) -> list:
-    """Processes (other than this one) running with the module's ROS_DOMAIN_ID."""
+    """Processes (other than this one) of this checkout's install with the module's domain.
+
+    Both are needed: other test sessions on the machine may draw the same ROS_DOMAIN_ID.
+    """
+    install = str(executable("hybrid_bringup", "demo").parents[3]).encode()
     found = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
@@ -52,8 +56,14 @@ def leftovers(domain: str) -> list:
             stat = (entry / "stat").read_text().split()
         except OSError:
             continue
-        if f"ROS_DOMAIN_ID={domain}".encode() in env and stat[2] != "Z":
-            found.append((entry.name, (entry / "cmdline").read_bytes().replace(b"\0", b" ")))
+        if f"ROS_DOMAIN_ID={domain}".encode() not in env or stat[2] == "Z":
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ")
+        except OSError:
+            continue
+        if install in cmdline:
+            found.append((entry.name, cmdline))
     return found
 
 
@@ -171,9 +181,9 @@ def test_ctrl_c_mid_line_stops_the_stack_and_leaves_no_process(tmp_path):
             proc.send_signal(signal.SIGINT)
             assert proc.wait(timeout=60) == 130, log.read_text()
         text = log.read_text()
-        assert "demo: SIGINT: stopping the stack" in text
-        assert "demo: interrupted during step 'move line'" in text
-        assert leftovers(os.environ["ROS_DOMAIN_ID"]) == []
+        assert "demo: SIGINT: stopping the stack" in text, text
+        assert "demo: interrupted during step 'move line'" in text, text
+        assert leftovers(os.environ["ROS_DOMAIN_ID"]) == [], text
     finally:
         domain.undo()
     # the drives were halted, then powered off, and the CAN log closed with it
