@@ -7,7 +7,7 @@
   <maintainer email="maintainers@exechon-robotics.org">Exechon Robotics Maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- exec_depend entries must match the imports exactly (tests/package_deps.py) -->
+  <!-- imported (tests/hybrid_bringup/test_bringup_package.py checks these against the imports) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
@@ -18,7 +18,7 @@
   <exec_depend>hybrid_kinematics</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <!-- the demo's report: plots, the kinematics, the description's scalings, the driver's
@@ -27,7 +27,13 @@
   <exec_depend>hybrid_description</exec_depend>
   <exec_depend>epos2_driver</exec_depend>
 
+  <!-- started, not imported: bringup and the demo run their executables -->
+  <exec_depend>epos2_sim</exec_depend>
+  <exec_depend>hybrid_trajectory</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <!-- the bag round-trip test opens the bags with the mcap library's reader too -->
+  <test_depend>python3-mcap-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
