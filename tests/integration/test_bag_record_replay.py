@@ -82,6 +82,15 @@ def pvt_records(log):
     return records
 
 
+def _rest_prefix(records):
+    """The records after the start record that hold the start position at rest."""
+    start = records[0][0]
+    n = 1
+    while n < len(records) and records[n][0] == start and records[n][1] == 0 and records[n][2]:
+        n += 1
+    return records[1:n]
+
+
 def _init(client):
     assert call(client.node, client.init, Trigger.Request(), timeout=20.0).success
     assert client.state() == "active"
@@ -197,19 +206,17 @@ def test_the_replay_puts_the_same_pvt_records_on_the_bus(runs):
     for node in NODE_IDS:
         a, b = original[node], replay[node]
         assert b and b[-1][2] == 0, f"node {node}: no PVT sequence with its end record"
-        # the original: its start record, the hold, then the motion; the replay (zero stamp:
-        # start now) has no hold
-        lead = len(a) - len(b)
-        assert lead >= 0, f"node {node}: the replay has more records than the original"
-        # from the first record after the start to the end record: identical
-        assert a[1 + lead :] == b[1:], f"node {node}: records differ"
         # the start record: same position, at rest (its time field: the next segment's)
         assert a[0][:2] == b[0][:2] and b[0][1] == 0
-        # the hold: at the start position at rest, the stamp's lead less the driver's start
-        # latency (0.3..1 s), in steps of at most 100 ms
-        hold = a[1 : 1 + lead]
-        assert all(p == a[0][0] and v == 0 and 0 < t <= 100 for p, v, t in hold), hold
-        holds.add(sum(t for _, _, t in hold))
+        # after it, records at rest at the start position: the original's hold (the stamp's
+        # lead less the driver's start latency, in steps of at most 100 ms); the replay (zero
+        # stamp: start now) has at most a few ms of them (its start on whole ms)
+        hold_a, hold_b = _rest_prefix(a), _rest_prefix(b)
+        assert all(0 < t <= 100 for _, _, t in hold_a + hold_b), (hold_a, hold_b)
+        # from the first moving record to the end record: identical
+        assert a[1 + len(hold_a) :] == b[1 + len(hold_b) :], f"node {node}: records differ"
+        assert sum(t for _, _, t in hold_b) <= 20, hold_b
+        holds.add(sum(t for _, _, t in hold_a) - sum(t for _, _, t in hold_b))
     assert len(holds) == 1, holds  # every drive held the same whole ms
     (hold,) = holds
     assert lead_ms - 1000 - 2 <= hold <= lead_ms - 300 + 2, (hold, lead_ms)

@@ -93,7 +93,22 @@ def stack(domain, tmp_path_factory):
     driver = NodeProcess(
         "epos2_sim",
         "epos2_driver_sim",
-        ["--ros-args", "-p", f"can_channel:=examples-{os.getpid()}", "-p", "autostart:=true"],
+        [
+            "--ros-args",
+            "-p",
+            f"can_channel:=examples-{os.getpid()}",
+            "-p",
+            "autostart:=true",
+            # the simulated drives share the driver's process: on a loaded machine their
+            # heartbeats and status TPDOs come later than real drives' (as the other
+            # end-to-end tests and bringup_sim.yaml allow)
+            "-p",
+            "heartbeat_timeout:=1.0",
+            "-p",
+            "status_timeout:=0.5",
+            "-p",
+            "master_heartbeat_timeout:=1.0",
+        ],
         log_dir=tmp,
     )
     server = server_process(tmp)
