@@ -53,10 +53,10 @@ def test_the_defaults_the_issue_names():
     assert PARAMETER_DEFAULTS["start_delay"] == 1.0
     assert PARAMETER_DEFAULTS["refusal_retries"] == 2
     assert PARAMETER_DEFAULTS["default_period"] == 0.01
-    assert PARAMETER_DEFAULTS["trajectory_topic"] == "/epos2_driver/joint_trajectory"
-    assert PARAMETER_DEFAULTS["motion_status_topic"] == "/epos2_driver/motion_status"
-    assert PARAMETER_DEFAULTS["halt_service"] == "/epos2_driver/halt"
-    assert PARAMETER_DEFAULTS["driver_state_service"] == "/epos2_driver/get_state"
+    assert PARAMETER_DEFAULTS["trajectory_topic"] == "epos2_driver/joint_trajectory"
+    assert PARAMETER_DEFAULTS["motion_status_topic"] == "epos2_driver/motion_status"
+    assert PARAMETER_DEFAULTS["halt_service"] == "epos2_driver/halt"
+    assert PARAMETER_DEFAULTS["driver_state_service"] == "epos2_driver/get_state"
     spec = {p.name: p.spec for p in SERVER_PARAMETERS}
     assert spec["start_delay"].lower >= 0.3  # the driver's set-up allowance (driver.md 8.1)
 

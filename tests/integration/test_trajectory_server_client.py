@@ -114,13 +114,19 @@ def joint_goal(names, positions, **fields: Any) -> Any:
 
 
 class ServerClient(NodeClient):
-    """The driver's client (``NodeClient``) plus the trajectory_server's actions and service."""
+    """The driver's client (``NodeClient``) plus the trajectory_server's actions and service.
 
-    def __init__(self, node) -> None:
-        super().__init__(node)
-        self.move_linear = ActionClient(node, MoveLinear, f"{SERVER}/move_linear")
-        self.move_joints = ActionClient(node, MoveJoints, f"{SERVER}/move_joints")
-        self.plan = node.create_client(PlanLinear, f"{SERVER}/plan_linear")
+    Args:
+        node: the test's rclpy node.
+        ns: the namespace of both the driver and the server, ``""`` for the root.
+    """
+
+    def __init__(self, node, ns: str = "") -> None:
+        super().__init__(node, ns)
+        server = f"{ns}{SERVER}"
+        self.move_linear = ActionClient(node, MoveLinear, f"{server}/move_linear")
+        self.move_joints = ActionClient(node, MoveJoints, f"{server}/move_joints")
+        self.plan = node.create_client(PlanLinear, f"{server}/plan_linear")
         # One executor for every spin (NodeClient makes one per spin: at 50 joint_states a
         # second that costs most of a core, which the simulated drives need on 2 cores).
         self._executor = SingleThreadedExecutor(context=node.context)

@@ -31,7 +31,8 @@
     finish_timeout: 3.0                 # s, longest wait for FINISHED after the planned end
     feedback_rate: 10.0                 # Hz, action feedback
     joint_states_topic: "joint_states"  # relative: /joint_states, or /robot1/joint_states under a namespace
-    trajectory_topic: "/epos2_driver/joint_trajectory"
-    motion_status_topic: "/epos2_driver/motion_status"
-    halt_service: "/epos2_driver/halt"
-    driver_state_service: "/epos2_driver/get_state"
+    # The driver's names, relative: under -r __ns:=/robot1 the server talks to /robot1/epos2_driver.
+    trajectory_topic: "epos2_driver/joint_trajectory"
+    motion_status_topic: "epos2_driver/motion_status"
+    halt_service: "epos2_driver/halt"
+    driver_state_service: "epos2_driver/get_state"

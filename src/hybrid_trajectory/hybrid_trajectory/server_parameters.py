@@ -206,23 +206,27 @@ SERVER_PARAMETERS: Tuple[ServerParameter, ...] = (
     ),
     _param(
         "trajectory_topic",
-        "/epos2_driver/joint_trajectory",
-        "Topic the driver takes trajectories on (trajectory_msgs/JointTrajectory, reliable).",
+        "epos2_driver/joint_trajectory",
+        "Topic the driver takes trajectories on (trajectory_msgs/JointTrajectory, reliable); "
+        "relative to the namespace.",
     ),
     _param(
         "motion_status_topic",
-        "/epos2_driver/motion_status",
-        "The driver's motion status (hybrid_interfaces/MotionStatus, transient local).",
+        "epos2_driver/motion_status",
+        "The driver's motion status (hybrid_interfaces/MotionStatus, transient local); "
+        "relative to the namespace.",
     ),
     _param(
         "halt_service",
-        "/epos2_driver/halt",
-        "The driver's halt service (std_srvs/Trigger), called when a goal is canceled.",
+        "epos2_driver/halt",
+        "The driver's halt service (std_srvs/Trigger), called when a goal is canceled; "
+        "relative to the namespace.",
     ),
     _param(
         "driver_state_service",
-        "/epos2_driver/get_state",
-        "The driver's lifecycle get_state service (lifecycle_msgs/GetState).",
+        "epos2_driver/get_state",
+        "The driver's lifecycle get_state service (lifecycle_msgs/GetState); relative to "
+        "the namespace.",
     ),
 )
 
