@@ -34,3 +34,29 @@ def test_the_library_imports_no_ros_client_library():
 
 def test_package_xml_declares_every_import():
     assert imports("hybrid_trajectory", ROSDEP_KEYS) <= exec_depends("hybrid_trajectory")
+
+
+def test_every_exception_class_is_in_errors_py_and_a_trajectory_error():
+    import importlib
+    import inspect
+
+    import pytest
+
+    pytest.importorskip("rclpy")  # trajectory_server.py is one of the modules
+    from hybrid_trajectory.errors import GoalError, PlanningError, TrajectoryError
+
+    found = []
+    for path in sorted(PACKAGE.glob("*.py")):
+        module = importlib.import_module(f"hybrid_trajectory.{path.stem}")
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if cls.__module__ == module.__name__ and issubclass(cls, BaseException):
+                found.append(cls.__name__)
+                assert path.name == "errors.py", f"{cls.__name__} defined in {path.name}"
+                assert issubclass(cls, TrajectoryError), cls.__name__
+    assert {"PlanningError", "GoalError", "_Stretch", "_Stop", "_Refused"} <= set(found)
+    # a bad request or goal is a bad value; the internal control flow is not
+    assert issubclass(PlanningError, ValueError) and issubclass(GoalError, ValueError)
+    for name in ("_Stretch", "_Stop", "_Refused"):
+        assert not issubclass(
+            getattr(importlib.import_module("hybrid_trajectory.errors"), name), ValueError
+        )

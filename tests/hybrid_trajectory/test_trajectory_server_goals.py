@@ -11,6 +11,7 @@ from hybrid_kinematics.rotations import matrix_to_quaternion, rot_z
 from hybrid_trajectory import JOINT_TIME_LAWS, LINEAR_TIME_LAWS
 from hybrid_trajectory.errors import (
     BranchJumpError,
+    GoalError,
     InvalidRequestError,
     LimitExceededError,
     PlanningError,
@@ -21,7 +22,6 @@ from hybrid_trajectory.server_goals import (
     ERROR_CODES,
     ErrorCode,
     FinalErrors,
-    GoalError,
     StampSequencer,
     Tolerances,
     ToolRollMode,

@@ -17,8 +17,8 @@ What is here (no ROS node import; the node is :mod:`hybrid_trajectory.trajectory
   (joint-space point-to-point, all joints arriving together), each returning a :class:`Plan`;
 * the time laws (:mod:`~hybrid_trajectory.time_laws`: the paper's cubic, a quintic, TOPP-RA's
   time-optimal one, Ruckig's jerk-limited one);
-* the exceptions (:mod:`~hybrid_trajectory.errors`), all :class:`PlanningError`, a
-  :class:`ValueError`.
+* the exceptions (:mod:`~hybrid_trajectory.errors`), all :class:`TrajectoryError`: every
+  infeasible plan a :class:`PlanningError`, a :class:`ValueError`.
 """
 
 from .errors import (
@@ -27,6 +27,7 @@ from .errors import (
     LimitExceededError,
     PlanningError,
     SingularPathError,
+    TrajectoryError,
     UnreachablePathError,
 )
 from .plan import Plan
@@ -47,6 +48,7 @@ __all__ = [
     "Plan",
     "PlanningError",
     "SingularPathError",
+    "TrajectoryError",
     "UnreachablePathError",
     "plan_joints",
     "plan_linear",

@@ -1,27 +1,41 @@
-"""The exceptions of the motion planner: every infeasible request raises a :class:`PlanningError`.
+"""The exceptions of hybrid_trajectory, all :class:`TrajectoryError`.
 
-:class:`PlanningError` derives from :class:`ValueError` (a bad request is a bad value). Each
-subclass is one kind of failure, and the attributes say where: the first failing time on the
-path, the joint (or limit) concerned, the limit and the value reached, so that a node can
-answer with a specific code and a user can fix the request.
+* :class:`PlanningError` (a :class:`ValueError`: a bad request is a bad value): every
+  infeasible planning request. Each subclass is one kind of failure, and the attributes say
+  where: the first failing time on the path, the joint (or limit) concerned, the limit and the
+  value reached, so that a node can answer with a specific code and a user can fix the request.
+* :class:`GoalError` (a :class:`ValueError`): a trajectory_server goal or request that cannot be
+  executed, with its result code (:class:`~hybrid_trajectory.server_goals.ErrorCode`).
+* The internal control flow of the planner (``_Stretch``) and of the server (``_Stop`` and its
+  kinds, ``_Refused``): private, never out of the package, and not ValueErrors (no
+  ``except ValueError`` on their way can take them for a bad value).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
+
+if TYPE_CHECKING:
+    from .server_goals import ErrorCode
 
 __all__ = [
+    "TrajectoryError",
     "PlanningError",
     "InvalidRequestError",
     "UnreachablePathError",
     "LimitExceededError",
     "SingularPathError",
     "BranchJumpError",
+    "GoalError",
 ]
 
 
-class PlanningError(ValueError):
+class TrajectoryError(Exception):
+    """Base of every exception of hybrid_trajectory."""
+
+
+class PlanningError(TrajectoryError, ValueError):
     """A motion that cannot be planned (or would violate a limit if executed).
 
     Args:
@@ -89,3 +103,52 @@ class SingularPathError(PlanningError):
 
 class BranchJumpError(PlanningError):
     """The wrist changes its inverse kinematics branch between two samples (a jump)."""
+
+
+class GoalError(TrajectoryError, ValueError):
+    """A goal (or request) that cannot be executed, with the result code that says why.
+
+    Args:
+        code: the result's error code.
+        message: the reason, naming the field and the value.
+
+    Attributes:
+        code: as given.
+        message: as given.
+    """
+
+    def __init__(self, code: ErrorCode, message: str) -> None:
+        self.code = code
+        self.message = message
+        super().__init__(message)
+
+
+class _Stretch(TrajectoryError):
+    """The drives' cubics between the knots accelerate ``ratio`` times the scaled limit.
+
+    Raised by the planner's last step, caught by the planner, which slows the motion down.
+    """
+
+    def __init__(self, ratio: float) -> None:
+        super().__init__(ratio)
+        self.ratio = ratio
+
+
+class _Stop(TrajectoryError):
+    """A server goal stops before its motion ends (internal control flow)."""
+
+
+class _Canceled(_Stop):
+    """The client canceled the goal."""
+
+
+class _Preempted(_Stop):
+    """A newer goal took over."""
+
+
+class _ShuttingDown(_Stop):
+    """The server shuts down."""
+
+
+class _Refused(TrajectoryError):
+    """The driver refused the trajectory before sending any of it (internal control flow)."""

@@ -25,7 +25,7 @@ import numpy.typing as npt
 from hybrid_kinematics import HybridRobot, InvalidPoseError, KinematicsError
 from hybrid_kinematics.rotations import check_rigid_transform
 
-from .errors import InvalidRequestError, PlanningError, UnreachablePathError
+from .errors import InvalidRequestError, PlanningError, UnreachablePathError, _Stretch
 from .hermite import hermite_end_accelerations
 from .knots import Quantizer, tolerance_knots
 from .paths import JointPath, LinearToolPath, PathSample, RollProfile
@@ -287,14 +287,6 @@ def _sample(path_eval: Callable[[np.ndarray], PathSample], profile: Profile, t: 
     qd = ps.q_u * ud[:, None]
     qdd = ps.q_uu * (ud * ud)[:, None] + ps.q_u * udd[:, None]
     return MotionSamples(t, ps.q, qd, qdd, ps.platform, ps.ok), ps
-
-
-class _Stretch(Exception):
-    """The drives' cubics between the knots accelerate ``ratio`` times the scaled limit."""
-
-    def __init__(self, ratio: float) -> None:
-        super().__init__(ratio)
-        self.ratio = ratio
 
 
 #: Attempts at slowing a motion down until the cubics between its knots respect the limits.

@@ -1,8 +1,8 @@
 """What the trajectory_server computes about a goal, in plain Python (no rclpy, no messages).
 
 The node hands the fields of a goal (MoveLinear, MoveJoints) or a plan_linear request to these
-functions and turns the :class:`GoalError` they raise into the result's error code; keeping the
-rules here makes every one of them unit-testable without ROS:
+functions and turns the :class:`~hybrid_trajectory.errors.GoalError` they raise into the
+result's error code; keeping the rules here makes every one of them unit-testable without ROS:
 
 * :class:`ErrorCode`: the codes of the actions' results and of ``PlanLinear``'s response (a
   test checks that the generated interfaces define the same names and values);
@@ -37,6 +37,7 @@ from hybrid_kinematics.request_checks import (
 
 from .errors import (
     BranchJumpError,
+    GoalError,
     InvalidRequestError,
     LimitExceededError,
     PlanningError,
@@ -47,7 +48,6 @@ from .server_parameters import ServerConfig, whole_milliseconds
 
 __all__ = [
     "ErrorCode",
-    "GoalError",
     "ToolRollMode",
     "LinearGoal",
     "JointGoal",
@@ -109,24 +109,6 @@ class ErrorCode(enum.IntEnum):
     DRIVER_FAULT = -114
     DRIVER_REJECTED = -115
     HALTED = -116
-
-
-class GoalError(ValueError):
-    """A goal (or request) that cannot be executed, with the result code that says why.
-
-    Args:
-        code: the result's error code.
-        message: the reason, naming the field and the value.
-
-    Attributes:
-        code: as given.
-        message: as given.
-    """
-
-    def __init__(self, code: ErrorCode, message: str) -> None:
-        self.code = code
-        self.message = message
-        super().__init__(message)
 
 
 class ToolRollMode(enum.IntEnum):

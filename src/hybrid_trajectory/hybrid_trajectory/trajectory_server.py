@@ -70,10 +70,10 @@ from hybrid_interfaces.srv import PlanLinear  # type: ignore[import-untyped]
 from hybrid_kinematics import HybridRobot, KinematicsError, UnreachableError
 
 from . import JOINT_TIME_LAWS, LINEAR_TIME_LAWS, Plan, PlanningError, plan_joints, plan_linear
+from .errors import GoalError, _Canceled, _Preempted, _Refused, _ShuttingDown
 from .server_goals import (
     ErrorCode,
     FinalErrors,
-    GoalError,
     JointGoal,
     LinearGoal,
     StampSequencer,
@@ -114,26 +114,6 @@ SHUTDOWN_WAIT = 3.0
 #: driver skips the points due within its set-up allowance (0.3 s, or 1.5 times its last
 #: set-up, at most 1 s) and rejects the jump that makes.
 RETRY_DELAY_FACTOR = 2.0
-
-
-class _Stop(Exception):
-    """A goal stops before its motion ends (internal control flow)."""
-
-
-class _Canceled(_Stop):
-    """The client canceled the goal."""
-
-
-class _Preempted(_Stop):
-    """A newer goal took over."""
-
-
-class _ShuttingDown(_Stop):
-    """The server shuts down."""
-
-
-class _Refused(Exception):
-    """The driver refused the trajectory before sending any of it (internal control flow)."""
 
 
 @dataclass
