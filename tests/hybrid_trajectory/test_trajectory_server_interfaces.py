@@ -51,9 +51,9 @@ def test_tool_roll_modes(cls):
     assert modes == {m.name: int(m) for m in ToolRollMode}
 
 
-def test_motion_states_match_the_message():
-    states = {n: getattr(MotionStatus, n) for n in (s.name for s in MotionState)}
-    assert states == {s.name: int(s) for s in MotionState}
+def test_motion_states_are_the_messages_every_state():
+    # every state constant of the message, and nothing else, with the message's value
+    assert _int_constants(MotionStatus) == {s.name: int(s) for s in MotionState}
 
 
 def test_plan_linear_request_has_every_move_linear_goal_field():

@@ -1,5 +1,8 @@
 """Which of the driver's motion statuses are about the server's trajectory (no rclpy).
 
+The states are those of hybrid_interfaces/MotionStatus (:class:`MotionState` takes its values
+from the message's constants; the message module needs no rclpy).
+
 The EPOS2 driver numbers every trajectory it receives (``MotionStatus.trajectory_seq``) and
 echoes its ``header.stamp`` (``trajectory_stamp``) in every status about it; ``active_seq``
 names the trajectory the drives execute. The server stamps each trajectory it publishes with a
@@ -21,6 +24,8 @@ import enum
 from dataclasses import dataclass
 from typing import Any, Optional
 
+from hybrid_interfaces.msg import MotionStatus  # type: ignore[import-untyped]
+
 from .server_goals import ErrorCode
 
 __all__ = [
@@ -35,15 +40,19 @@ __all__ = [
 
 
 class MotionState(enum.IntEnum):
-    """``hybrid_interfaces/MotionStatus.state`` values."""
+    """``hybrid_interfaces/MotionStatus.state`` values, as the message defines them.
 
-    IDLE = 0
-    MOVING = 1
-    FINISHED = 2
-    FAULT = 3
-    REJECTED = 4
-    HALTED = 5
-    REPLACED = 6
+    The values are the message's constants (MotionStatus.msg, the one definition the driver
+    and the server share), not copies; the enum adds names for logs and a closed set.
+    """
+
+    IDLE = MotionStatus.IDLE
+    MOVING = MotionStatus.MOVING
+    FINISHED = MotionStatus.FINISHED
+    FAULT = MotionStatus.FAULT
+    REJECTED = MotionStatus.REJECTED
+    HALTED = MotionStatus.HALTED
+    REPLACED = MotionStatus.REPLACED
 
 
 class Outcome(enum.Enum):
