@@ -182,17 +182,11 @@ def trajectory_message(names, times, positions, velocities) -> JointTrajectory:
     return msg
 
 
-def sim_client(tmp: Path, name: str, channel: str, args: Sequence[str] = ()):
-    """Generator body of a module fixture: epos2_driver_sim up, yields (NodeClient, proc).
-
-    The sim runs on its own ``can_channel`` with ``heartbeat_timeout:=1.0`` and
-    ``status_timeout:=0.5``, plus ``args`` (more ``-p`` pairs, ``--log-level`` ...); the
-    client node ``name`` has its own rclpy context, shut down afterwards.
-    """
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node(name, context=ctx)
-    proc = NodeProcess(
+def sim_process(tmp: Path, channel: str, args: Sequence[str] = ()) -> NodeProcess:
+    """The installed epos2_driver_sim on its own ``can_channel``, with ``heartbeat_timeout:=1.0``
+    and ``status_timeout:=0.5``, plus ``args`` (more ``--ros-args`` arguments: ``-p`` pairs,
+    ``-r __ns:=/robot1`` ...); its log in ``tmp``."""
+    return NodeProcess(
         "epos2_sim",
         "epos2_driver_sim",
         [
@@ -207,6 +201,19 @@ def sim_client(tmp: Path, name: str, channel: str, args: Sequence[str] = ()):
         ],
         log_dir=tmp,
     )
+
+
+def sim_client(tmp: Path, name: str, channel: str, args: Sequence[str] = ()):
+    """Generator body of a module fixture: epos2_driver_sim up, yields (NodeClient, proc).
+
+    The sim runs on its own ``can_channel`` with ``heartbeat_timeout:=1.0`` and
+    ``status_timeout:=0.5``, plus ``args`` (more ``-p`` pairs, ``--log-level`` ...); the
+    client node ``name`` has its own rclpy context, shut down afterwards.
+    """
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node(name, context=ctx)
+    proc = sim_process(tmp, channel, args)
     client = NodeClient(node)
     client.wait_until_up(proc)
     yield client, proc

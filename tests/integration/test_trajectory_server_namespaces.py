@@ -14,8 +14,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import HOME, NAMES  # noqa: E402
-from ros_helpers import NodeProcess  # noqa: E402
+from epos2_node_client import HOME, NAMES, sim_process  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     SUCCEEDED,
@@ -35,27 +34,6 @@ PERIOD = 0.02
 NAMESPACES = ("/robot1", "/robot2")
 
 
-def _driver(tmp, ns, channel):
-    return NodeProcess(
-        "epos2_sim",
-        "epos2_driver_sim",
-        [
-            "--ros-args",
-            "-r",
-            f"__ns:={ns}",
-            "-p",
-            f"can_channel:={channel}",
-            "-p",
-            "autostart:=true",
-            "-p",
-            "heartbeat_timeout:=1.0",
-            "-p",
-            "status_timeout:=0.5",
-        ],
-        log_dir=tmp,
-    )
-
-
 @pytest.fixture
 def robots(tmp_path):
     domain = own_domain(29)
@@ -66,7 +44,10 @@ def robots(tmp_path):
     procs, clients = [], []
     try:
         for i, ns in enumerate(NAMESPACES, 1):
-            procs.append(_driver(tmp_path, ns, f"trajns{i}-{tag}"))
+            channel = f"trajns{i}-{tag}"
+            procs.append(
+                sim_process(tmp_path, channel, ["-r", f"__ns:={ns}", "-p", "autostart:=true"])
+            )
             procs.append(
                 server_process(tmp_path, "-r", f"__ns:={ns}", "-p", f"default_period:={PERIOD}")
             )

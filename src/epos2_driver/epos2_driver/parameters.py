@@ -2,8 +2,9 @@
 
 :data:`DRIVER_PARAMETERS` lists every parameter of the ``epos2_driver`` node that is not part
 of the robot description (which supplies ``joint_names``, ``actuators.*`` and ``limits.*``).
-Each entry is a :class:`hybrid_description.ParameterSpec` (type, range, description, as the
-robot description's keys) with its default. The node declares its parameters from this table,
+Each entry is a :class:`hybrid_description.NodeParameter`: a
+:class:`~hybrid_description.ParameterSpec` (type, range, description, as the robot
+description's keys) with its default. The node declares its parameters from this table,
 :class:`~.driver.DriverConfig` takes its defaults from it, and ``config/epos2_driver.yaml``
 is checked against it by the tests, so the three cannot disagree.
 
@@ -12,10 +13,9 @@ is checked against it by the tests, so the three cannot disagree.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Tuple
 
-from hybrid_description import ParameterSpec
+from hybrid_description import NodeParameter, node_parameter
 
 __all__ = [
     "DriverParameter",
@@ -28,39 +28,12 @@ __all__ = [
 #: Longest period of the dispatch and supervision loop, s.
 MAX_LOOP_PERIOD = 0.005
 
-_KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
-
-
-@dataclass(frozen=True)
-class DriverParameter:
-    """One parameter of the driver node.
-
-    Attributes:
-        spec: name, type, description and inclusive range (as the robot description's keys).
-        default: the value used when no parameter file or override sets it.
-    """
-
-    spec: ParameterSpec
-    default: Any
-
-    @property
-    def name(self) -> str:
-        """The parameter name."""
-        return self.spec.name
-
-
-def _param(
-    name: str,
-    default: Any,
-    description: str,
-    lower: Optional[float] = None,
-    upper: Optional[float] = None,
-) -> DriverParameter:
-    first = default[0] if isinstance(default, list) else default
-    kind = _KINDS[type(first)]
-    if isinstance(default, list):
-        kind += "[]"
-    return DriverParameter(ParameterSpec(name, kind, description, lower, upper), default)
+#: One parameter of the driver node: its spec (name, type, description, inclusive range, as
+#: the robot description's keys) and its default (the value used when no parameter file or
+#: override sets it). The table's entries are made by ``node_parameter``, which reads the
+#: kind from the default.
+DriverParameter = NodeParameter
+_param = node_parameter
 
 
 #: The driver's own parameters (the robot description supplies joints, scaling and limits).

@@ -10,6 +10,8 @@ What is here:
   :func:`read_parameters` / :func:`flatten_parameters` (ROS 2 parameter files) and
   :func:`description_from_parameters` (flat parameters, e.g. a node's);
 * the schema every key is validated against: :data:`PARAMETER_SPECS` of :class:`ParameterSpec`;
+  :class:`NodeParameter` and :func:`node_parameter`, a spec with a default, the entries of the
+  nodes' own parameter tables (the driver's, the trajectory server's);
 * :class:`DescriptionError`, the one error type of a bad description, a
   :class:`ParameterError` (any node parameter refused at start-up);
 * :func:`check_value`, the check of one value against its spec.
@@ -42,7 +44,13 @@ from .description import (
     read_parameters,
 )
 from .errors import DescriptionError, ParameterError
-from .parameters import JOINT_COUNT, PARAMETER_SPECS, ParameterSpec
+from .parameters import (
+    JOINT_COUNT,
+    PARAMETER_SPECS,
+    NodeParameter,
+    ParameterSpec,
+    node_parameter,
+)
 
 __all__ = [
     "JOINT_COUNT",
@@ -54,6 +62,7 @@ __all__ = [
     "HomePose",
     "JointLimit",
     "JointLimits",
+    "NodeParameter",
     "ParameterError",
     "ParameterSpec",
     "PassiveLimits",
@@ -63,5 +72,6 @@ __all__ = [
     "description_from_parameters",
     "flatten_parameters",
     "load_description",
+    "node_parameter",
     "read_parameters",
 ]

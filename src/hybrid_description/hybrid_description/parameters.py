@@ -7,15 +7,26 @@ the file, the validation and ``ros2 param describe`` can never disagree.
 
 Keys are dotted paths below ``ros__parameters`` (``geometry.d_b``), exactly as ROS 2
 flattens nested parameter files.
+
+The nodes' own parameters (the driver's, the trajectory server's) are tables of the same specs
+with a default each: :class:`NodeParameter`, made by :func:`node_parameter`, which reads the
+kind from the default.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Any, Optional, Tuple
 
-__all__ = ["ParameterSpec", "PARAMETER_SPECS", "SPEC_BY_NAME", "JOINT_COUNT"]
+__all__ = [
+    "ParameterSpec",
+    "PARAMETER_SPECS",
+    "SPEC_BY_NAME",
+    "JOINT_COUNT",
+    "NodeParameter",
+    "node_parameter",
+]
 
 #: Number of joints of the robot (three legs, three wrist joints, tool_roll).
 JOINT_COUNT = 7
@@ -30,7 +41,7 @@ class ParameterSpec:
     Attributes:
         name: dotted key below ``ros__parameters``.
         kind: ``double``, ``integer``, ``string`` or the array forms ``double[]``,
-            ``integer[]``, ``string[]``.
+            ``integer[]``, ``string[]`` (and ``bool`` for the nodes' own parameters).
         description: meaning and unit, shown by ``ros2 param describe``.
         lower, upper: inclusive range of every (element) value; None for strings.
         length: required array length; None for scalars.
@@ -52,6 +63,55 @@ class ParameterSpec:
     def element_kind(self) -> str:
         """The kind of one value: ``double``, ``integer`` or ``string``."""
         return self.kind[:-2] if self.is_array else self.kind
+
+
+#: Python type of a default -> the spec's kind.
+_KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
+
+
+@dataclass(frozen=True)
+class NodeParameter:
+    """One parameter of a node that is not part of the robot description.
+
+    Attributes:
+        spec: name, kind, description and inclusive range (as the robot description's keys).
+        default: the value used when no parameter file or override sets it.
+    """
+
+    spec: ParameterSpec
+    default: Any
+
+    @property
+    def name(self) -> str:
+        """The parameter name."""
+        return self.spec.name
+
+
+def node_parameter(
+    name: str,
+    default: Any,
+    description: str,
+    lower: Optional[float] = None,
+    upper: Optional[float] = None,
+) -> NodeParameter:
+    """A node parameter whose kind is that of ``default``.
+
+    Args:
+        name: the parameter name.
+        default: a bool, int, float or str, or a non-empty list of one of them (the array
+            kinds, e.g. ``[1, 2]`` is ``integer[]``).
+        description: meaning and unit, shown by ``ros2 param describe``.
+        lower: inclusive lower bound of every (element) value; None for none.
+        upper: inclusive upper bound; None for none.
+
+    Raises:
+        KeyError: a default of another type (a table's mistake, found at import).
+    """
+    first = default[0] if isinstance(default, list) else default
+    kind = _KINDS[type(first)]
+    if isinstance(default, list):
+        kind += "[]"
+    return NodeParameter(ParameterSpec(name, kind, description, lower, upper), default)
 
 
 def _d(name: str, lo: float, hi: float, text: str) -> ParameterSpec:

@@ -2,11 +2,12 @@
 
 :data:`SERVER_PARAMETERS` lists every parameter of the ``trajectory_server`` node that is not
 part of the robot description (the node declares every robot.yaml key too, read-only, as
-``ik_server`` does). Each entry is a :class:`hybrid_description.ParameterSpec` (type, range,
-description) with its default. The node declares its parameters from this table, and
-``config/trajectory_server.yaml`` is checked against it by the tests, so the two cannot
-disagree. :class:`ServerConfig` holds the values, with the checks that go beyond one range
-(a default period of whole milliseconds, default time laws the planner knows).
+``ik_server`` does). Each entry is a :class:`hybrid_description.NodeParameter` (a
+:class:`~hybrid_description.ParameterSpec`: type, range, description; with its default). The
+node declares its parameters from this table, and ``config/trajectory_server.yaml`` is checked
+against it by the tests, so the two cannot disagree. :class:`ServerConfig` holds the values,
+with the checks that go beyond one range (a default period of whole milliseconds, default time
+laws the planner knows).
 
 No rclpy import: the table, the configuration and its checks are unit-tested directly.
 """
@@ -17,7 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
-from hybrid_description import ParameterError, ParameterSpec
+from hybrid_description import NodeParameter, ParameterError, node_parameter
 
 __all__ = [
     "ServerParameter",
@@ -27,37 +28,12 @@ __all__ = [
     "whole_milliseconds",
 ]
 
-_KINDS = {bool: "bool", int: "integer", float: "double", str: "string"}
-
-
-@dataclass(frozen=True)
-class ServerParameter:
-    """One parameter of the trajectory_server node.
-
-    Attributes:
-        spec: name, type, description and inclusive range (as the robot description's keys).
-        default: the value used when no parameter file or override sets it.
-    """
-
-    spec: ParameterSpec
-    default: Any
-
-    @property
-    def name(self) -> str:
-        """The parameter name."""
-        return self.spec.name
-
-
-def _param(
-    name: str,
-    default: Any,
-    description: str,
-    lower: Optional[float] = None,
-    upper: Optional[float] = None,
-) -> ServerParameter:
-    return ServerParameter(
-        ParameterSpec(name, _KINDS[type(default)], description, lower, upper), default
-    )
+#: One parameter of the trajectory_server node: its spec (name, type, description, inclusive
+#: range, as the robot description's keys) and its default (the value used when no parameter
+#: file or override sets it). The table's entries are made by ``node_parameter``, which
+#: reads the kind from the default.
+ServerParameter = NodeParameter
+_param = node_parameter
 
 
 #: The server's own parameters (the robot description supplies joints, limits, geometry).
