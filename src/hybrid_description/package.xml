@@ -9,6 +9,8 @@
 
   <!-- read_parameters (the robot.yaml parser) -->
   <exec_depend>python3-yaml</exec_depend>
+  <!-- hermite (the cubic between PVT knots, vectorised) -->
+  <exec_depend>python3-numpy</exec_depend>
   <!-- default_description_path (the installed share directory) -->
   <exec_depend>ament_index_python</exec_depend>
   <!-- only for hybrid_description.ros_parameters (nodes that declare the description) -->

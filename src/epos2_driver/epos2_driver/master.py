@@ -69,7 +69,7 @@ from .protocol.commands import HEARTBEAT_BASE, NmtCommand, NmtState, SdoWrite
 from .protocol.commissioning import CommissioningOverride, DriveCommissioning
 from .protocol.emcy_codes import BufferStatusBit, EmcyCode, describe_emcy
 from .protocol.epos2_facts import check_write
-from .protocol.hermite import power_coefficients
+from .protocol.hermite import cubic_position, cubic_velocity, power_coefficients, segment_index
 from .protocol.homing import (
     HOMING_ATTAINED,
     HOMING_HALT,
@@ -1231,14 +1231,13 @@ class IpmStreamer:
         self, t_ms: np.ndarray, times: np.ndarray, counts: np.ndarray, rpm: np.ndarray
     ) -> np.ndarray:
         """(G, J) positions (qc) of the knots' cubics at times ``t_ms`` (ms from the start)."""
-        k = np.clip(np.searchsorted(times, t_ms, side="right") - 1, 0, times.shape[0] - 2)
+        k = segment_index(times, t_ms)
         per_ms = self._per_ms[None, :]
         T = (times[k + 1] - times[k]).astype(float)[:, None]
-        c0, c1, c2, c3 = power_coefficients(
+        cubics = power_coefficients(
             counts[k], rpm[k] * per_ms, counts[k + 1], rpm[k + 1] * per_ms, T
         )
-        s = (t_ms - times[k])[:, None]
-        return c0 + (c1 + (c2 + c3 * s) * s) * s
+        return cubic_position(cubics, (t_ms - times[k])[:, None])
 
     def commanded_velocities(self, now: float) -> np.ndarray:
         """(J,) the velocity (rpm) the drives interpolate at ``now``: the knots' cubic there.
@@ -1252,17 +1251,16 @@ class IpmStreamer:
             return out
         with self._lock:
             times, counts, rpm = self._times_ms, self._counts, self._rpm
-        k = min(max(int(np.searchsorted(times, tau, side="right")) - 1, 0), times.shape[0] - 2)
+        k = int(segment_index(times, tau))
         per_ms = self._per_ms
-        c0, c1, c2, c3 = power_coefficients(
+        cubics = power_coefficients(
             counts[k],
             rpm[k] * per_ms,
             counts[k + 1],
             rpm[k + 1] * per_ms,
             float(times[k + 1] - times[k]),
         )
-        s = tau - float(times[k])
-        return (c1 + (2.0 * c2 + 3.0 * c3 * s) * s) / per_ms
+        return cubic_velocity(cubics, tau - float(times[k])) / per_ms
 
     def _send_allowed(self, now: float) -> int:
         assert self.flow is not None

@@ -16,10 +16,12 @@ What is here:
   :class:`ParameterError` (any node parameter refused at start-up);
 * :func:`check_value`, the check of one value against its spec.
 
-Submodules not imported here: :mod:`hybrid_description.ros_parameters` (declares the
-description as ROS 2 parameters; imports rclpy and rcl_interfaces),
-:mod:`hybrid_description.command_line` (the ``-p`` assignments of a ROS command line and
-their types) and :mod:`hybrid_description.urdf` (the URDF generator, ``generate_urdf``).
+Submodules not imported here: :mod:`hybrid_description.hermite` (the cubic Hermite between PVT
+knots, vectorised, numpy only: the planner and the driver evaluate the drives' interpolation
+with it), :mod:`hybrid_description.ros_parameters` (declares the description as ROS 2
+parameters; imports rclpy and rcl_interfaces), :mod:`hybrid_description.command_line` (the
+``-p`` assignments of a ROS command line and their types) and :mod:`hybrid_description.urdf`
+(the URDF generator, ``generate_urdf``).
 
 >>> from hybrid_description import load_description
 >>> desc = load_description()          # the shipped config/robot.yaml

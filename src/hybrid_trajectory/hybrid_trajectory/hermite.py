@@ -3,7 +3,9 @@
 An EPOS2 in Interpolated Position Mode moves between two PVT records with the cubic that
 matches both records' positions and velocities (application note "Interpolated Position Mode",
 see docs/driver.md). The planner evaluates that same curve, vectorised over many times, to
-measure how far the drives' motion departs from the planned path.
+measure how far the drives' motion departs from the planned path. The cubic is
+:mod:`hybrid_description.hermite`'s (the one the driver checks trajectories with); these are
+its knot-sequence forms in the planner's terms.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 from typing import Tuple
 
 import numpy as np
+
+from hybrid_description.hermite import end_accelerations, evaluate_knots
 
 __all__ = ["hermite_evaluate", "hermite_end_accelerations"]
 
@@ -29,25 +33,8 @@ def hermite_evaluate(
     Returns:
         (M, D) positions and (M, D) velocities.
     """
-    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
-    h = (times[k + 1] - times[k])[:, None]
-    s = (t - times[k])[:, None] / h
-    p0, p1 = positions[k], positions[k + 1]
-    m0, m1 = velocities[k] * h, velocities[k + 1] * h
-    s2, s3 = s * s, s * s * s
-    q = (
-        (2 * s3 - 3 * s2 + 1) * p0
-        + (s3 - 2 * s2 + s) * m0
-        + (-2 * s3 + 3 * s2) * p1
-        + (s3 - s2) * m1
-    )
-    dq = (
-        (6 * s2 - 6 * s) * p0
-        + (3 * s2 - 4 * s + 1) * m0
-        + (6 * s - 6 * s2) * p1
-        + (3 * s2 - 2 * s) * m1
-    ) / h
-    return q, dq
+    samples = evaluate_knots(times, positions, velocities, t)
+    return samples.position, samples.velocity
 
 
 def hermite_end_accelerations(
@@ -65,9 +52,6 @@ def hermite_end_accelerations(
     Returns:
         (N - 1, D) accelerations at the segments' starts and (N - 1, D) at their ends.
     """
-    h = np.diff(times)[:, None]
-    dp = positions[1:] - positions[:-1]
-    v0, v1 = velocities[:-1], velocities[1:]
-    start = (6.0 * dp - h * (4.0 * v0 + 2.0 * v1)) / (h * h)
-    end = (-6.0 * dp + h * (2.0 * v0 + 4.0 * v1)) / (h * h)
-    return start, end
+    return end_accelerations(
+        positions[:-1], velocities[:-1], positions[1:], velocities[1:], np.diff(times)[:, None]
+    )

@@ -25,13 +25,15 @@ Units: the drive mixes positions in qc, velocities in rpm and times in ms;
 resolution (``qc/ms = rpm * counts_per_rev / 60000``). The generic
 :class:`HermiteSegment` works in any consistent units.
 
-The module holds one segment (:class:`HermiteSegment`), its acceleration at both ends for
-many segments at once (:func:`end_accelerations`, the cubic's acceleration is linear in
-time), the position demand of a whole PVT sequence (:func:`sample_pvt`), and array versions
-for many segments at once, used where whole trajectories are checked or resampled: the
-power-form coefficients about the segment start (:func:`power_coefficients`), a Taylor shift
-of them (:func:`shift_coefficients`) and the exact range of a cubic over an interval
-(:func:`cubic_range`, :func:`position_ranges`).
+The module holds one segment (:class:`HermiteSegment`), the position demand of a whole PVT
+sequence (:func:`sample_pvt`), and array versions for many segments at once, used where whole
+trajectories are checked or resampled: a Taylor shift of the power-form coefficients
+(:func:`shift_coefficients`), the exact range of a cubic over an interval (:func:`cubic_range`,
+:func:`position_ranges`) and the speed peaks (:func:`speed_peaks`). The vectorised cubic itself
+(:func:`power_coefficients` about the segment start, :func:`cubic_position`,
+:func:`cubic_velocity`, :func:`segment_index`, the accelerations at both ends
+:func:`end_accelerations`) is :mod:`hybrid_description.hermite`'s, which the planner uses
+too; it is re-exported here for the driver's layers.
 """
 
 from __future__ import annotations
@@ -42,15 +44,28 @@ from typing import Sequence, Tuple, Union
 
 import numpy as np
 
+from hybrid_description.hermite import (
+    Coefficients,
+    cubic_position,
+    cubic_velocity,
+    end_accelerations,
+    power_coefficients,
+    segment_index,
+)
+
 from .pvt import PvtPoint
 
 __all__ = [
     "HermiteSegment",
     "rpm_to_counts_per_ms",
     "counts_per_ms_to_rpm",
+    "Coefficients",
     "end_accelerations",
     "sample_pvt",
     "power_coefficients",
+    "cubic_position",
+    "cubic_velocity",
+    "segment_index",
     "shift_coefficients",
     "cubic_range",
     "position_ranges",
@@ -161,38 +176,6 @@ class HermiteSegment:
         return min(values), max(values)
 
 
-def end_accelerations(
-    p0: ArrayLike, v0: ArrayLike, p1: ArrayLike, v1: ArrayLike, duration: ArrayLike
-) -> Tuple[np.ndarray, np.ndarray]:
-    """Acceleration at the start and at the end of many segments at once.
-
-    Element-wise the values of :meth:`HermiteSegment.acceleration` at ``t = 0`` and
-    ``t = T``::
-
-        P''(start) = (6 (p1 - p0) - 2 T (2 v0 + v1)) / T^2
-        P''(end)   = (2 T (v0 + 2 v1) - 6 (p1 - p0)) / T^2
-
-    The acceleration of the cubic is linear in time, so its largest magnitude over a segment
-    is the larger of the two.
-
-    Args:
-        p0: start positions.
-        v0: start velocities (position units per time unit).
-        p1: end positions.
-        v1: end velocities.
-        duration: segment times ``T`` (> 0).
-
-    Returns:
-        ``(start, end)`` accelerations, arrays of the broadcast shape of the arguments.
-    """
-    T = np.asarray(duration, dtype=float)
-    dp = np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)
-    a0, a1 = np.asarray(v0, dtype=float), np.asarray(v1, dtype=float)
-    start = (6.0 * dp - 2.0 * T * (2.0 * a0 + a1)) / T**2
-    end = (-6.0 * dp + 2.0 * T * (a0 + 2.0 * a1)) / T**2
-    return start, end
-
-
 def _quadratic_roots(a: float, b: float, c: float) -> Tuple[float, ...]:
     if a == 0.0:
         return () if b == 0.0 else (-c / b,)
@@ -235,7 +218,7 @@ def sample_pvt(points: Sequence[PvtPoint], counts_per_rev: int, t_ms: ArrayLike)
     segments = [
         HermiteSegment.from_pvt(pts[i], pts[i + 1], counts_per_rev) for i in range(len(pts) - 1)
     ]
-    idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(segments) - 1)
+    idx = segment_index(starts, t)
     for k, seg in enumerate(segments):
         mask = idx == k
         if mask.any():
@@ -243,41 +226,6 @@ def sample_pvt(points: Sequence[PvtPoint], counts_per_rev: int, t_ms: ArrayLike)
     out[t <= 0.0] = pts[0].position
     out[t >= starts[-1]] = pts[-1].position
     return out
-
-
-Coefficients = Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def power_coefficients(
-    p0: ArrayLike, v0: ArrayLike, p1: ArrayLike, v1: ArrayLike, duration: ArrayLike
-) -> Coefficients:
-    """``(c0, c1, c2, c3)`` of ``P(s) = c0 + c1 s + c2 s^2 + c3 s^3`` for many segments.
-
-    ``s`` is the time since the segment start; the cubic is the one of
-    :class:`HermiteSegment` (``P(0) = p0``, ``P'(0) = v0``, ``P(T) = p1``, ``P'(T) = v1``),
-    written about the start instead of the end::
-
-        c2 = (3 (p1 - p0) - T (2 v0 + v1)) / T^2
-        c3 = (T (v0 + v1) - 2 (p1 - p0)) / T^3
-
-    Args:
-        p0: start positions.
-        v0: start velocities (position units per time unit).
-        p1: end positions.
-        v1: end velocities.
-        duration: segment times ``T`` (> 0).
-
-    Returns:
-        Four arrays of the broadcast shape of the arguments.
-    """
-    T = np.asarray(duration, dtype=float)
-    a0, a1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
-    b0, b1 = np.asarray(v0, dtype=float), np.asarray(v1, dtype=float)
-    dp = a1 - a0
-    c2 = (3.0 * dp - T * (2.0 * b0 + b1)) / T**2
-    c3 = (T * (b0 + b1) - 2.0 * dp) / T**3
-    c0, c1 = np.broadcast_arrays(a0, b0)
-    return np.array(c0, dtype=float), np.array(c1, dtype=float), c2, c3
 
 
 def shift_coefficients(coefficients: Coefficients, delta: ArrayLike) -> Coefficients:
@@ -315,7 +263,7 @@ def cubic_range(coefficients: Coefficients, length: ArrayLike) -> Tuple[np.ndarr
     L = np.broadcast_to(np.asarray(length, dtype=float), c0.shape)
 
     def value(s: np.ndarray) -> np.ndarray:
-        return ((c3 * s + c2) * s + c1) * s + c0
+        return cubic_position((c0, c1, c2, c3), s)
 
     end = value(L)
     lo, hi = np.minimum(c0, end), np.maximum(c0, end)
@@ -374,15 +322,14 @@ def speed_peaks(
     Returns:
         An array of the broadcast shape of the arguments (position units per time unit).
     """
-    c0, c1, c2, c3 = power_coefficients(p0, v0, p1, v1, duration)
+    coefficients = power_coefficients(p0, v0, p1, v1, duration)
+    c0, c1, c2, c3 = coefficients
     T = np.broadcast_to(np.asarray(duration, dtype=float), c0.shape)
-    end = c1 + 2.0 * c2 * T + 3.0 * c3 * T * T
-    peak = np.maximum(np.abs(c1), np.abs(end))
+    peak = np.maximum(np.abs(c1), np.abs(cubic_velocity(coefficients, T)))
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(c3 != 0.0, -c2 / (3.0 * c3), np.nan)
     inside = np.isfinite(s) & (s > 0.0) & (s < T)
     if inside.any():
-        s0 = np.where(inside, s, 0.0)
-        middle = np.abs(c1 + 2.0 * c2 * s0 + 3.0 * c3 * s0 * s0)
+        middle = np.abs(cubic_velocity(coefficients, np.where(inside, s, 0.0)))
         peak = np.where(inside, np.maximum(peak, middle), peak)
     return peak
