@@ -33,8 +33,9 @@ SERVER = "/trajectory_server"
 #: action_msgs/GoalStatus values.
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
 #: The driver's FAULTs of a starved simulator: its clock says the drives ran out of records,
-#: or a drive's status TPDO / heartbeat did not come in time.
-STARVED = ("the driver cannot keep up", "stopped answering")
+#: a drive's status TPDO / heartbeat did not come in time, or a drive did not answer an SDO
+#: of the motion's set-up in time.
+STARVED = ("the driver cannot keep up", "stopped answering", "No SDO response received")
 #: Attempts of a motion scenario that the simulator's lost time spoiled (see Starved).
 ATTEMPTS = 4
 

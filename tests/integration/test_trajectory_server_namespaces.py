@@ -1,5 +1,5 @@
 """Two robots under /robot1 and /robot2, each an installed ``epos2_driver_sim`` and an installed
-``trajectory_server`` started with ``-r __ns:=...`` and the shipped parameter files: a goal to
+``trajectory_server`` (on its shipped parameter file) started with ``-r __ns:=...``: a goal to
 ``/robot1/trajectory_server`` moves ``/robot1/epos2_driver`` and nothing of robot2's; nothing is
 published on the root names (the server's driver names are relative by default).
 
@@ -15,7 +15,9 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from epos2_node_client import HOME, NAMES, sim_process  # noqa: E402
+from ros_helpers import call  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     SUCCEEDED,
     ServerClient,
@@ -32,6 +34,19 @@ from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 ACCELERATION_SCALING = 0.8
 PERIOD = 0.02
 NAMESPACES = ("/robot1", "/robot2")
+INIT_ATTEMPTS = 3
+
+
+def _init(client, driver):
+    """~/init (configure, activate, home), once more if the first failed: two simulators
+    starting together on two loaded cores can miss an SDO answer during configure."""
+    for _ in range(INIT_ATTEMPTS):
+        answer = call(client.node, client.init, Trigger.Request(), timeout=20.0)
+        if answer.success:
+            assert client.state() == "active"
+            return
+        print(f"{client.fqn}: ~/init failed ({answer.message}); again")
+    pytest.fail(f"{client.fqn}: ~/init failed {INIT_ATTEMPTS} times:\n{driver.output()[-3000:]}")
 
 
 @pytest.fixture
@@ -45,9 +60,7 @@ def robots(tmp_path):
     try:
         for i, ns in enumerate(NAMESPACES, 1):
             channel = f"trajns{i}-{tag}"
-            procs.append(
-                sim_process(tmp_path, channel, ["-r", f"__ns:={ns}", "-p", "autostart:=true"])
-            )
+            procs.append(sim_process(tmp_path, channel, ["-r", f"__ns:={ns}"]))
             procs.append(
                 server_process(tmp_path, "-r", f"__ns:={ns}", "-p", f"default_period:={PERIOD}")
             )
@@ -55,8 +68,8 @@ def robots(tmp_path):
         for client, driver, server in zip(clients, procs[0::2], procs[1::2]):
             client.wait_until_up(driver)
             client.wait_for_server(server)
-        for c in clients:
-            c.wait_for(lambda c=c: c.state() == "active", 30.0, f"{c.fqn} active (autostart)")
+        for c, driver in zip(clients, procs[0::2]):
+            _init(c, driver)
             c.wait_for(lambda c=c: bool(c.joint_states), 10.0, f"{c.fqn} joint_states")
         yield node, clients, procs
     finally:
