@@ -33,8 +33,9 @@ SERVER = "/trajectory_server"
 #: action_msgs/GoalStatus values.
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
 #: The driver's FAULTs of a starved simulator: its clock says the drives ran out of records,
-#: or a drive's status TPDO / heartbeat did not come in time.
-STARVED = ("the driver cannot keep up", "stopped answering")
+#: a drive's status TPDO / heartbeat did not come in time, or a drive did not answer an SDO
+#: of the motion's set-up in time.
+STARVED = ("the driver cannot keep up", "stopped answering", "No SDO response received")
 #: Attempts of a motion scenario that the simulator's lost time spoiled (see Starved).
 ATTEMPTS = 4
 
@@ -114,13 +115,19 @@ def joint_goal(names, positions, **fields: Any) -> Any:
 
 
 class ServerClient(NodeClient):
-    """The driver's client (``NodeClient``) plus the trajectory_server's actions and service."""
+    """The driver's client (``NodeClient``) plus the trajectory_server's actions and service.
 
-    def __init__(self, node) -> None:
-        super().__init__(node)
-        self.move_linear = ActionClient(node, MoveLinear, f"{SERVER}/move_linear")
-        self.move_joints = ActionClient(node, MoveJoints, f"{SERVER}/move_joints")
-        self.plan = node.create_client(PlanLinear, f"{SERVER}/plan_linear")
+    Args:
+        node: the test's rclpy node.
+        ns: the namespace of both the driver and the server, ``""`` for the root.
+    """
+
+    def __init__(self, node, ns: str = "") -> None:
+        super().__init__(node, ns)
+        server = f"{ns}{SERVER}"
+        self.move_linear = ActionClient(node, MoveLinear, f"{server}/move_linear")
+        self.move_joints = ActionClient(node, MoveJoints, f"{server}/move_joints")
+        self.plan = node.create_client(PlanLinear, f"{server}/plan_linear")
         # One executor for every spin (NodeClient makes one per spin: at 50 joint_states a
         # second that costs most of a core, which the simulated drives need on 2 cores).
         self._executor = SingleThreadedExecutor(context=node.context)

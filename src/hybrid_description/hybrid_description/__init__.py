@@ -10,14 +10,18 @@ What is here:
   :func:`read_parameters` / :func:`flatten_parameters` (ROS 2 parameter files) and
   :func:`description_from_parameters` (flat parameters, e.g. a node's);
 * the schema every key is validated against: :data:`PARAMETER_SPECS` of :class:`ParameterSpec`;
+  :class:`NodeParameter` and :func:`node_parameter`, a spec with a default, the entries of the
+  nodes' own parameter tables (the driver's, the trajectory server's);
 * :class:`DescriptionError`, the one error type of a bad description, a
   :class:`ParameterError` (any node parameter refused at start-up);
 * :func:`check_value`, the check of one value against its spec.
 
-Submodules not imported here: :mod:`hybrid_description.ros_parameters` (declares the
-description as ROS 2 parameters; imports rclpy and rcl_interfaces),
-:mod:`hybrid_description.command_line` (the ``-p`` assignments of a ROS command line and
-their types) and :mod:`hybrid_description.urdf` (the URDF generator, ``generate_urdf``).
+Submodules not imported here: :mod:`hybrid_description.hermite` (the cubic Hermite between PVT
+knots, vectorised, numpy only: the planner and the driver evaluate the drives' interpolation
+with it), :mod:`hybrid_description.ros_parameters` (declares the description as ROS 2
+parameters; imports rclpy and rcl_interfaces), :mod:`hybrid_description.command_line` (the
+``-p`` assignments of a ROS command line and their types) and :mod:`hybrid_description.urdf`
+(the URDF generator, ``generate_urdf``).
 
 >>> from hybrid_description import load_description
 >>> desc = load_description()          # the shipped config/robot.yaml
@@ -42,7 +46,13 @@ from .description import (
     read_parameters,
 )
 from .errors import DescriptionError, ParameterError
-from .parameters import JOINT_COUNT, PARAMETER_SPECS, ParameterSpec
+from .parameters import (
+    JOINT_COUNT,
+    PARAMETER_SPECS,
+    NodeParameter,
+    ParameterSpec,
+    node_parameter,
+)
 
 __all__ = [
     "JOINT_COUNT",
@@ -54,6 +64,7 @@ __all__ = [
     "HomePose",
     "JointLimit",
     "JointLimits",
+    "NodeParameter",
     "ParameterError",
     "ParameterSpec",
     "PassiveLimits",
@@ -63,5 +74,6 @@ __all__ = [
     "description_from_parameters",
     "flatten_parameters",
     "load_description",
+    "node_parameter",
     "read_parameters",
 ]
