@@ -246,7 +246,7 @@ def test_can0_runs_the_real_driver_on_can0_without_a_simulator(tmp_path):
     assert params["autostart"] is False
 
 
-def test_a_namespace_moves_every_node_and_the_servers_driver_interfaces(tmp_path):
+def test_a_namespace_moves_every_node_and_the_server_keeps_its_relative_driver_names(tmp_path):
     config = parse_config(
         {
             "namespace": "/robot1/",
@@ -265,10 +265,9 @@ def test_a_namespace_moves_every_node_and_the_servers_driver_interfaces(tmp_path
         assert args[:3] == ("--ros-args", "-r", "__ns:=/robot1")
     assert specs["driver"].node_fqn == "/robot1/epos2_driver"
     server = generated(specs["trajectory_server"])
-    assert server["trajectory_topic"] == "/robot1/epos2_driver/joint_trajectory"
-    assert server["motion_status_topic"] == "/robot1/epos2_driver/motion_status"
-    assert server["driver_state_service"] == "/robot1/epos2_driver/get_state"
-    assert server["halt_service"] == "/elsewhere/halt"  # the file's value wins
+    # the server's relative defaults (epos2_driver/...) resolve under the namespace: not set
+    assert not {"trajectory_topic", "motion_status_topic", "driver_state_service"} & set(server)
+    assert server["halt_service"] == "/elsewhere/halt"  # the file's value is passed on
     recorder = specs["recorder"]
     assert (recorder.package, recorder.executable) == ("hybrid_bringup", "bag_record")
     assert recorder.arguments == (

@@ -131,14 +131,8 @@ def plan_processes(
             if config.transport.kind != "sim":
                 params["can_interface"] = "socketcan"
             params["can_channel"] = config.transport.can_channel
-        if name == "trajectory_server" and ns:
-            # the server's driver interfaces are absolute by default (/epos2_driver/...)
-            params.update(
-                trajectory_topic=f"{ns}/epos2_driver/joint_trajectory",
-                motion_status_topic=f"{ns}/epos2_driver/motion_status",
-                halt_service=f"{ns}/epos2_driver/halt",
-                driver_state_service=f"{ns}/epos2_driver/get_state",
-            )
+        # the server's driver names are relative (epos2_driver/...): under the namespace they
+        # resolve to this driver's
         params.update(node.parameters)
         params.update(extra.get(name, {}))
         args: List[str] = ["--ros-args", *ros_ns]
