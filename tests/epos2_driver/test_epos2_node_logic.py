@@ -9,11 +9,12 @@ import pytest
 from epos2_driver.bus_trace import FrameTracer, describe_sdo_request, names_from_od
 from epos2_driver.controlled_stop import StandstillTracker, final_stop_status
 from epos2_driver.diagnostics import ERROR, OK, drive_entry, driver_entry, since_recover
-from epos2_driver.driver import DriveReport, MotionState, MotionStatus
+from epos2_driver.driver import DriveReport
 from epos2_driver.errors import DriveFault
 from epos2_driver.lifecycle_requests import resolve_transition
 from epos2_driver.log_bridge import RosLogHandler, python_level
 from epos2_driver.master import DriveStatus
+from epos2_driver.motion import MotionState, MotionStatus
 from epos2_driver.protocol.cia402 import State402
 from epos2_driver.protocol.od import build_epos2_od
 

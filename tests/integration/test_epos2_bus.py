@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from epos2_rig import RELAXED, Rig, move
 
-from epos2_driver.driver import MotionState
 from epos2_driver.errors import TrajectoryRejected
+from epos2_driver.motion import MotionState
 from epos2_driver.pacing import pacer_backlog
 from epos2_driver.protocol.cia402 import State402
 

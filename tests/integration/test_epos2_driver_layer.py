@@ -12,8 +12,8 @@ import pytest
 from epos2_helpers import smooth_move
 from epos2_rig import HOME, RELAXED, Rig, move
 
-from epos2_driver.driver import MotionState
 from epos2_driver.errors import DriverStateError, DrivesNotResponding, TrajectoryRejected
+from epos2_driver.motion import MotionState
 from epos2_driver.protocol.cia402 import State402
 
 

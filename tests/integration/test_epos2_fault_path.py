@@ -18,7 +18,7 @@ import time
 import numpy as np
 from epos2_rig import RELAXED, Rig
 
-from epos2_driver.driver import MotionState
+from epos2_driver.motion import MotionState
 from epos2_driver.protocol.emcy_codes import EmcyCode
 from epos2_driver.stop_ramps import MIN_DECELERATION_FRACTION
 from hybrid_kinematics import load_robot

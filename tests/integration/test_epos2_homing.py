@@ -18,8 +18,8 @@ import pytest
 from epos2_rig import HOME, RELAXED, Rig, move
 
 from epos2_driver.diagnostics import ERROR, WARN, drive_entry, driver_entry
-from epos2_driver.driver import MotionState
 from epos2_driver.errors import AxesNotReferenced, DriverStateError, HomingError, HomingTimeout
+from epos2_driver.motion import MotionState
 from epos2_driver.protocol.homing import is_referenced
 from epos2_driver.referencing import JointHoming
 from epos2_sim.drive_model import HomingFeatures

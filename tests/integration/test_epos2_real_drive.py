@@ -12,7 +12,6 @@ from epos2_helpers import smooth_move
 from epos2_rig import HOME, RELAXED, Rig, move, sdo_writes
 
 from epos2_driver.diagnostics import ERROR, drive_entry
-from epos2_driver.driver import MotionState
 from epos2_driver.errors import (
     CommissioningMismatch,
     ConfigError,
@@ -20,6 +19,7 @@ from epos2_driver.errors import (
     ModeError,
     TrajectoryRejected,
 )
+from epos2_driver.motion import MotionState
 from epos2_driver.protocol.cia402 import State402
 from epos2_driver.protocol.commissioning import parse_overrides
 from epos2_driver.protocol.od import (

@@ -35,8 +35,6 @@ from .driver import (
     DriveReport,
     DriverState,
     Epos2Driver,
-    MotionState,
-    MotionStatus,
 )
 from .errors import (
     AxesNotReferenced,
@@ -60,6 +58,7 @@ from .errors import (
     UnitRangeError,
 )
 from .master import STREAM_IPM_PARAMETERS, DriveStatus, Epos2Axis, IpmStreamer
+from .motion import MotionState, MotionStatus, TrajectoryIdentity
 from .pacing import BusPacer, PacerStats
 from .parameters import DRIVER_PARAMETERS, DriverParameter, loop_period
 from .protocol.bus_load import BusAdmission, BusBudget
@@ -112,6 +111,7 @@ __all__ = [
     "StatuswordError",
     "TrajectoryArrays",
     "TrajectoryCheckOptions",
+    "TrajectoryIdentity",
     "TrajectoryRejected",
     "TransmitQueueFull",
     "UnitRangeError",

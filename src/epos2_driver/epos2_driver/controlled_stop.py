@@ -24,9 +24,9 @@ import time
 from dataclasses import replace
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from .driver import MotionState, MotionStatus
 from .errors import Epos2Error
 from .master import DriveStatus, Epos2Axis
+from .motion import MotionState, MotionStatus
 from .protocol.cia402 import Controlword, State402, decode_statusword
 from .protocol.ipm import controlword_write
 

@@ -27,7 +27,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Optional, Sequence, Tuple
 
-from .driver import DriveReport, MotionState, MotionStatus
+from .driver import DriveReport
+from .motion import MotionState, MotionStatus
 from .pacing import BusPacer
 from .protocol.cia402 import State402
 

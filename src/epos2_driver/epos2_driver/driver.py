@@ -33,10 +33,10 @@ and enforces the rules a user relies on:
   joints and what to do); a drive that shows bit 15 clear again (reset) loses its
   reference; homing is refused while a trajectory runs, and trajectories while it homes.
 
-The driver owns the motion status (:class:`MotionStatus`): every status, REJECTED included
-(:meth:`Epos2Driver.reject`), is made here and handed to the ``on_status`` listener. Each
-names the trajectory it is about (:class:`TrajectoryIdentity`: a number per trajectory received,
-and its ``header.stamp``) and the one the drives execute (``active_seq``).
+The driver owns the motion status (:class:`~.motion.MotionStatus`): every status, REJECTED
+included (:meth:`Epos2Driver.reject`), is made here and handed to the ``on_status`` listener.
+Each names the trajectory it is about (:class:`~.motion.TrajectoryIdentity`: a number per
+trajectory received, and its ``header.stamp``) and the one the drives execute (``active_seq``).
 
 States of the driver (:class:`DriverState`) follow the ROS 2 managed-node life cycle:
 ``unconfigured`` -> :meth:`~Epos2Driver.configure` -> ``inactive`` ->
@@ -47,7 +47,6 @@ States of the driver (:class:`DriverState`) follow the ROS 2 managed-node life c
 from __future__ import annotations
 
 import enum
-import itertools
 import logging
 import math
 import queue
@@ -63,6 +62,7 @@ from numpy.typing import ArrayLike
 from hybrid_description import JointLimit
 
 from .bus_admission import bus_budget, check_bus_config, check_bus_load
+from .controlled_stop import final_stop_status, power_off, wait_for_standstill
 from .drive_limits import DriveLimits, check_drive_limits
 from .errors import (
     AxesNotReferenced,
@@ -91,6 +91,7 @@ from .master import (
     SplicePoint,
     homing_failure,
 )
+from .motion import MotionState, MotionStatus, TrajectoryIdentity, next_trajectory_seq
 from .parameters import PARAMETER_DEFAULTS, loop_period
 from .protocol.bus_load import BusBudget
 from .protocol.cia402 import Controlword, State402
@@ -136,10 +137,6 @@ from .units import AxisScaling
 
 __all__ = [
     "DriverState",
-    "MotionState",
-    "MotionStatus",
-    "TrajectoryIdentity",
-    "next_trajectory_seq",
     "AxisConfig",
     "DriverConfig",
     "DriveReport",
@@ -178,14 +175,6 @@ class _Retry:
 
 _RETRY = _Retry()
 _Outcome = Union[PlannedTrajectory, None, _Retry]
-_sequence = itertools.count(1)
-_sequence_lock = threading.Lock()
-
-
-def next_trajectory_seq() -> int:
-    """The next trajectory number: 1, 2, ... for every trajectory received in this process."""
-    with _sequence_lock:
-        return next(_sequence)
 
 
 class DriverState(enum.StrEnum):
@@ -194,62 +183,6 @@ class DriverState(enum.StrEnum):
     UNCONFIGURED = "unconfigured"
     INACTIVE = "inactive"
     ACTIVE = "active"
-
-
-class MotionState(enum.IntEnum):
-    """What the driver's motion is doing (values of hybrid_interfaces/MotionStatus)."""
-
-    IDLE = 0
-    MOVING = 1
-    FINISHED = 2
-    FAULT = 3
-    REJECTED = 4
-    HALTED = 5
-    REPLACED = 6
-
-
-@dataclass(frozen=True)
-class TrajectoryIdentity:
-    """Which trajectory a status is about.
-
-    Attributes:
-        seq: the driver's number of it (:func:`next_trajectory_seq`), 0 for none.
-        stamp: its ``header.stamp`` as received, ``(sec, nanosec)``.
-    """
-
-    seq: int
-    stamp: Tuple[int, int] = (0, 0)
-
-
-@dataclass(frozen=True)
-class MotionStatus:
-    """The driver's motion state, with the reason and the drive concerned when there is one.
-
-    Attributes:
-        state: what the motion is doing.
-        reason: why (for FAULT, REJECTED, HALTED, REPLACED), empty otherwise.
-        node_id: the drive concerned, 0 for none.
-        joint: its joint name, empty for none.
-        points_total: PVT knots of the trajectory (after resampling).
-        points_sent: of those, sent to every drive so far.
-        seq: the trajectory the status is about (:class:`TrajectoryIdentity`), 0 for none.
-        stamp: its ``header.stamp``, ``(sec, nanosec)``.
-        active_seq: the trajectory the drives execute now, 0 for none (filled in by the
-            driver when it publishes).
-        resampling_error: per joint (configured order), the largest distance of the drive's
-            interpolation from the trajectory's curve, m or rad; empty when not planned.
-    """
-
-    state: MotionState
-    reason: str = ""
-    node_id: int = 0
-    joint: str = ""
-    points_total: int = 0
-    points_sent: int = 0
-    seq: int = 0
-    stamp: Tuple[int, int] = (0, 0)
-    active_seq: int = 0
-    resampling_error: Tuple[float, ...] = ()
 
 
 @dataclass
@@ -544,7 +477,7 @@ class Epos2Driver:
         network: a connected ``canopen.Network`` (its bus: SocketCAN, or python-can's
             ``virtual`` bus for simulation).
         config: joints, node ids, scaling, limits and timing.
-        on_status: called with every new :class:`MotionStatus` (from driver threads;
+        on_status: called with every new :class:`~.motion.MotionStatus` (from driver threads;
             must not block).
 
     Attributes:
@@ -2271,8 +2204,6 @@ class Epos2Driver:
         Returns:
             The final status: HALTED for a running motion, FAULT kept, else IDLE.
         """
-        from .controlled_stop import final_stop_status, power_off, wait_for_standstill
-
         previous, streamer = self.motion_status, self._streamer
         self._stop_stream()
         halted_at = time.monotonic()

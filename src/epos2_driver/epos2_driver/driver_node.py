@@ -51,7 +51,7 @@ without a ``/clock`` does not stop them; message stamps follow the node's clock.
 ``logging`` records of the driver modules go to the node's ROS logger (:mod:`.log_bridge`);
 under ``--log-level debug`` the frames the master sends are traced (:mod:`.bus_trace`).
 
-``~/motion_status`` carries the driver's :class:`~.driver.MotionStatus`: once configured the
+``~/motion_status`` carries the driver's :class:`~.motion.MotionStatus`: once configured the
 driver makes every status, REJECTED included (:meth:`~.driver.Epos2Driver.reject`); the node
 makes one itself only while it has no driver (before configure, after cleanup).
 
@@ -102,16 +102,7 @@ from . import log_bridge
 from .bus import connect_network
 from .bus_trace import FrameTracer, names_from_od
 from .diagnostics import DiagnosticEntry, bus_values, drive_entry, driver_entry, since_recover
-from .driver import (
-    AxisConfig,
-    DriverConfig,
-    DriverState,
-    Epos2Driver,
-    MotionState,
-    MotionStatus,
-    TrajectoryIdentity,
-    next_trajectory_seq,
-)
+from .driver import AxisConfig, DriverConfig, DriverState, Epos2Driver
 from .errors import (
     BusUnavailableError,
     ConfigError,
@@ -119,6 +110,7 @@ from .errors import (
     TrajectoryRejected,
 )
 from .lifecycle_requests import resolve_transition
+from .motion import MotionState, MotionStatus, TrajectoryIdentity, next_trajectory_seq
 from .pacing import BusPacer
 from .parameters import DRIVER_PARAMETERS
 from .protocol.commissioning import parse_overrides
