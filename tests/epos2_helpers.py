@@ -42,3 +42,25 @@ def pvt_move_points():
         PvtPoint(1050, 900, 10),
         PvtPoint(1200, 0, 10),
     ]
+
+
+def start_ipm_by_sdo(axis):
+    """Controlword 0x001F to one drive by SDO: it starts interpolating.
+
+    A test tool for one drive: the driver starts its drives together, by RPDO3 on a SYNC
+    (:class:`epos2_driver.master.IpmStreamer`).
+    """
+    from epos2_driver.protocol.ipm import start_writes
+
+    axis.run(start_writes())
+
+
+def send_record_by_sdo(axis, record):
+    """One PVT record to 0x20C1 by a segmented SDO download (the driver streams by RPDO1)."""
+    from canopen import objectdictionary as cod
+
+    from epos2_driver.protocol.commands import SdoWrite
+    from epos2_driver.protocol.od import INTERPOLATION_DATA_RECORD
+
+    address, value = INTERPOLATION_DATA_RECORD, int.from_bytes(record, "little")
+    axis.write(SdoWrite(address.index, address.subindex, value, cod.UNSIGNED64, "PVT record"))

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from epos2_driver.errors import UnitRangeError
@@ -133,3 +134,32 @@ def test_a_description_file_is_loaded_once_for_scalings_and_limits(robot_yaml):
         == [lim.name for lim in d.joint_limits]
         == list(d.joint_names)
     )
+
+
+def test_array_conversions_are_bit_identical_to_the_scalar_ones(axes):
+    # the planner converts whole trajectories with the *_array methods and the checks read single
+    # values with the scalar ones: both must give the same float, to the last bit
+    rng = np.random.default_rng(7)
+    for axis in axes:
+        lo, hi = (0.2, 0.4) if axis.actuator.is_prismatic else (-3.0, 3.0)
+        q = rng.uniform(lo, hi, 200)
+        v = rng.uniform(-1.0, 1.0, 200)
+        qc = rng.integers(-(2**31), 2**31 - 1, 200).astype(float)
+        rpm = rng.integers(-(2**23), 2**23 - 1, 200).astype(float)
+        pairs = [
+            (axis.counts_exact_array(q), [axis.counts_exact(x) for x in q]),
+            (axis.counts_to_position_array(qc), [axis.counts_to_position(x) for x in qc]),
+            (axis.rpm_exact_array(v), [axis.rpm_exact(x) for x in v]),
+            (axis.rpm_to_velocity_array(rpm), [axis.rpm_to_velocity(x) for x in rpm]),
+        ]
+        for got, want in pairs:
+            assert got.dtype == np.float64
+            assert got.tobytes() == np.array(want, dtype=np.float64).tobytes()
+
+
+def test_array_conversions_take_lists_and_keep_the_shape(axes):
+    leg = axes[0]
+    assert leg.counts_exact_array([0.30]).tolist() == [leg.counts_exact(0.30)]
+    grid = leg.counts_exact_array(np.full((2, 3), 0.30))
+    assert grid.shape == (2, 3)
+    assert (grid == leg.counts_exact(0.30)).all()

@@ -7,7 +7,7 @@ import canopen
 import pytest
 from canopen import objectdictionary as cod
 from canopen.sdo import SdoAbortedError
-from epos2_helpers import pvt_move_points
+from epos2_helpers import pvt_move_points, send_record_by_sdo, start_ipm_by_sdo
 
 from epos2_driver.errors import DriveFault, DriveTimeout, ObjectNotOnDrive, SdoError
 from epos2_driver.master import Epos2Axis
@@ -342,7 +342,7 @@ def test_consumer_heartbeat_expiry_mid_motion_ramps_down_with_0x6085(bus_pair):
         axis.send_record(p.encode())
     master.send_message(0x77F, b"\x05")
     barrier(axis)
-    axis.start_ipm()
+    start_ipm_by_sdo(axis)
     for _ in range(60):  # heartbeat stops: 30 ms later the fault reaction starts
         step(sim, 1)
         if sim.model.state is not State402.OPERATION_ENABLED:
@@ -361,7 +361,7 @@ def test_profile_position_mode_moves_on_the_ipm_start_bit(bus_pair):
     axis = Epos2Axis(master, 1)
     axis.write(SdoWrite(0x607A, 0, 3000, cod.INTEGER32))
     axis.enable()
-    axis.start_ipm()  # 0x001F
+    start_ipm_by_sdo(axis)  # 0x001F
     step(sim, 2000)
     assert axis.read(0x6064) == 3000 and axis.statusword() & 0x0400
 
@@ -429,8 +429,8 @@ def test_start_without_records_raises_ipm_emcy(bus_pair):
     SimDrive(device, 1)
     axis = Epos2Axis(master, 1)
     axis.run(setup_writes())
-    axis.send_record_sdo(encode_pvt(0, 0, 10))  # only one record
-    axis.start_ipm()
+    send_record_by_sdo(axis, encode_pvt(0, 0, 10))  # only one record
+    start_ipm_by_sdo(axis)
     assert wait_for(lambda: axis.faults())
     entry = axis.node.emcy.log[-1]
     assert entry.code == 0xFF0C
@@ -515,9 +515,9 @@ def test_end_record_written_by_sdo_finishes_without_error(bus_pair):
     axis = Epos2Axis(master, 1)
     axis.run(setup_writes())
     for p in POINTS[:-1]:
-        axis.send_record_sdo(p.encode())
-    axis.send_record_sdo(end_record(1200))
-    axis.start_ipm()
+        send_record_by_sdo(axis, p.encode())
+    send_record_by_sdo(axis, end_record(1200))
+    start_ipm_by_sdo(axis)
     step(sim, 60)
     assert axis.read(0x6064) == 1200 and axis.state() is State402.OPERATION_ENABLED
     assert axis.faults() == []
@@ -533,7 +533,7 @@ def test_resynchronisation_after_an_ipm_fault(bus_pair):
     axis.nmt(NmtCommand.START)
     for p in POINTS[:3]:  # no end record: runs dry after two segments, at 1800 rpm
         axis.send_record(p.encode())
-    axis.start_ipm()
+    start_ipm_by_sdo(axis)
     step(sim, 30)
     assert axis.state() is State402.FAULT_REACTION_ACTIVE  # the quick stop ramp (0x605E = 2)
     step(sim, 250)

@@ -5,6 +5,7 @@ import time
 import canopen
 import pytest
 from canopen import objectdictionary as cod
+from epos2_helpers import send_record_by_sdo
 
 from epos2_driver.master import Epos2Axis
 from epos2_driver.protocol.commands import SdoWrite
@@ -95,7 +96,7 @@ def test_pvt_record_by_segmented_sdo_golden_frames(bus_pair):
     sim = SimDrive(device, 1)
     axis = Epos2Axis(master, 1)
     axis.run(setup_writes()[-2:])  # enable buffer access
-    axis.send_record_sdo(encode_pvt(-1000, -300, 10))
+    send_record_by_sdo(axis, encode_pvt(-1000, -300, 10))
     frames = [d.hex(" ") for d in device.log.with_id(0x601)][2:]
     assert frames == [
         "21 c1 20 00 08 00 00 00",  # initiate, size 8

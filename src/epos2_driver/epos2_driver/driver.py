@@ -1216,15 +1216,6 @@ class Epos2Driver:
             finally:
                 self._jobs.task_done()
 
-    def wait_planned(self, timeout: Optional[float] = None) -> bool:
-        """Block until every queued trajectory was planned (tests); True when none is left."""
-        deadline = None if timeout is None else time.monotonic() + timeout
-        while self._jobs.unfinished_tasks:
-            if deadline is not None and time.monotonic() > deadline:
-                return False
-            time.sleep(0.005)
-        return True
-
     def _rejected(
         self, ident: "TrajectoryIdentity", reason: str, error: Optional[TrajectoryRejected] = None
     ) -> Epos2Error:

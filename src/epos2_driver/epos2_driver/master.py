@@ -92,13 +92,11 @@ from .protocol.ipm import (
     controlword_write,
     mode_writes,
     parameter_writes,
-    start_writes,
 )
 from .protocol.od import (
     CONSUMER_HEARTBEAT_ENTRIES,
     CONSUMER_HEARTBEAT_TIME,
     INTERPOLATION_BUFFER_STATUS,
-    INTERPOLATION_DATA_RECORD,
     IP_BUFFER_POSITION,
     MODES_OF_OPERATION_DISPLAY,
     PRODUCER_HEARTBEAT_TIME,
@@ -604,11 +602,6 @@ class Epos2Axis:
             raise ValueError(f"a PVT record is {RECORD_SIZE} bytes, got {len(record)}")
         self.network.send_message(RPDO_PVT.cob_id(self.node_id), record)
 
-    def send_record_sdo(self, record: bytes) -> None:
-        """Write one PVT record to 0x20C1 by a segmented SDO download (slow)."""
-        address, value = INTERPOLATION_DATA_RECORD, int.from_bytes(record, "little")
-        self.write(SdoWrite(address.index, address.subindex, value, cod.UNSIGNED64, "PVT record"))
-
     def send_controlword_pdo(self, value: int) -> None:
         """Write the controlword by RPDO2 (needs NMT operational): applied on receipt."""
         self.network.send_message(RPDO_CONTROLWORD.cob_id(self.node_id), struct.pack("<H", value))
@@ -845,10 +838,6 @@ class Epos2Axis:
         actual = self.mode_display()
         if actual != wanted:
             raise ModeError(self.node_id, wanted, actual)
-
-    def start_ipm(self) -> None:
-        """Controlword 0x001F by SDO: start interpolating."""
-        self.run(start_writes())
 
     def fill_level(self) -> int:
         """Records in the FIFO (0x60C4:04, by SDO)."""

@@ -14,14 +14,14 @@ the drive: rounding to the nearest integer (ties to even) and refusing non-finit
 results outside the PVT field types (int32 qc, int24 rpm) with
 :class:`~.errors.UnitRangeError`. :func:`axis_scalings` builds all seven from a
 :class:`hybrid_description.RobotDescription`. The ``*_array`` methods convert many values at
-once with the same arithmetic (no rounding, no range check), for whole trajectories.
+once with the actuator's own formulas (no rounding, no range check), for whole trajectories.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Callable, Tuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -136,34 +136,31 @@ class AxisScaling:
 
     # ------------------------------------------------------- many values at once
     def counts_exact_array(self, positions: ArrayLike) -> np.ndarray:
-        """Unrounded qc of many joint positions (the arithmetic of :meth:`counts_exact`)."""
-        a = self.actuator
-        return (
-            a.direction
-            * (np.asarray(positions, dtype=float) - a.zero_position)
-            * (a.counts_per_unit)
-        )
+        """Unrounded qc of many joint positions (:meth:`Actuator.to_counts` on the array)."""
+        return _elementwise(self.actuator.to_counts, positions)
 
     def counts_to_position_array(self, counts: ArrayLike) -> np.ndarray:
-        """Joint positions of many motor positions in qc (:meth:`counts_to_position`)."""
-        a = self.actuator
-        return a.zero_position + np.asarray(counts, dtype=float) / (
-            a.direction * a.counts_per_unit
-        )
+        """Joint positions of many motor positions in qc (:meth:`Actuator.from_counts`)."""
+        return _elementwise(self.actuator.from_counts, counts)
 
     def rpm_exact_array(self, velocities: ArrayLike) -> np.ndarray:
-        """Unrounded motor rpm of many joint velocities (the arithmetic of :meth:`rpm_exact`)."""
-        a = self.actuator
-        return a.direction * np.asarray(velocities, dtype=float) * a.motor_revs_per_unit * 60.0
+        """Unrounded motor rpm of many joint velocities (:meth:`Actuator.to_rpm`)."""
+        return _elementwise(self.actuator.to_rpm, velocities)
 
     def rpm_to_velocity_array(self, rpm: ArrayLike) -> np.ndarray:
-        """Joint velocities of many motor velocities in rpm (:meth:`rpm_to_velocity`)."""
-        a = self.actuator
-        return np.asarray(rpm, dtype=float) / (a.direction * a.motor_revs_per_unit * 60.0)
+        """Joint velocities of many motor velocities in rpm (:meth:`Actuator.from_rpm`)."""
+        return _elementwise(self.actuator.from_rpm, rpm)
 
-    def counts_in_limits(self, counts: int) -> bool:
-        """True if ``count_lower <= counts <= count_upper``."""
-        return self.count_lower <= counts <= self.count_upper
+
+def _elementwise(formula: Callable[[float], float], values: ArrayLike) -> np.ndarray:
+    """``formula`` applied to a whole float64 array at once.
+
+    The :class:`~hybrid_description.Actuator` conversions are branch-free arithmetic, which
+    numpy broadcasts: the same operations in the same order as on one float, so every element
+    is bit-identical to the scalar conversion. (They are annotated for a float; the cast says
+    an array goes through.)
+    """
+    return np.asarray(formula(cast(float, np.asarray(values, dtype=float))), dtype=float)
 
 
 def axis_scalings(description: RobotDescription) -> Tuple[AxisScaling, ...]:
