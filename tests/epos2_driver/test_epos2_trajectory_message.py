@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from epos2_driver.errors import TrajectoryRejected
-from epos2_driver.trajectory_message import MAX_TRAJECTORY_POINTS, trajectory_arrays
+from epos2_driver.trajectory_message import (
+    MAX_TRAJECTORY_POINTS,
+    checked_arrays,
+    trajectory_arrays,
+)
 
 NAMES = ["a", "b"]
 
@@ -77,3 +81,30 @@ def test_the_maximum_size_is_enforced_before_anything_else():
     big = np.zeros(MAX_TRAJECTORY_POINTS + 1)
     with pytest.raises(TrajectoryRejected, match="60001 points, more than the 60000"):
         trajectory_arrays(NAMES, big)  # rejected on its length alone
+
+
+@pytest.mark.parametrize(
+    "positions, velocities, reason",
+    [
+        (np.zeros((3, 1)), None, "point 0 has 1 positions for 2 joints"),
+        (
+            np.zeros((3, 2)),
+            np.zeros((3, 1)),
+            "point 0 has 1 velocities for 2 joints (give a velocity per joint at every point, "
+            "or none at all: they are then derived)",
+        ),
+    ],
+    ids=["positions", "velocities"],
+)
+def test_columns_read_at_once_get_the_point_checks_reasons(positions, velocities, reason):
+    # the serialized reader's fast path builds its arrays through checked_arrays
+    with pytest.raises(TrajectoryRejected) as info:
+        checked_arrays(NAMES, np.zeros(3), positions, velocities)
+    assert info.value.reason == reason
+
+
+def test_columns_read_at_once_obey_the_maximum_size():
+    ok = checked_arrays(NAMES, np.zeros(11), np.zeros((11, 2)), None, max_points=11)
+    assert ok.velocities is None and ok.positions.shape == (11, 2)
+    with pytest.raises(TrajectoryRejected, match="12 points, more than the 11"):
+        checked_arrays(NAMES, np.zeros(12), np.zeros((12, 2)), None, max_points=11)

@@ -91,7 +91,13 @@ from .master import (
     SplicePoint,
     homing_failure,
 )
-from .motion import MotionState, MotionStatus, TrajectoryIdentity, next_trajectory_seq
+from .motion import (
+    MotionState,
+    MotionStatus,
+    TrajectoryIdentity,
+    next_trajectory_seq,
+    rejected_status,
+)
 from .parameters import PARAMETER_DEFAULTS, loop_period
 from .protocol.bus_load import BusBudget
 from .protocol.cia402 import Controlword, State402
@@ -611,25 +617,19 @@ class Epos2Driver:
                 logger.exception("motion status listener failed")
 
     def reject(self, reason: str, ident: Optional[TrajectoryIdentity] = None) -> None:
-        """Make the motion status REJECTED with ``reason`` (the one place that does).
+        """Make the motion status REJECTED with ``reason`` (:func:`~.motion.rejected_status`).
 
         The status names the trajectory (``ident``) and, in ``active_seq``, the one the drives
         go on executing, if any; the reason then says so too.
 
         Args:
-            reason: why the trajectory is refused; prefixed ``trajectory rejected:`` unless it
-                already starts with ``trajectory``.
+            reason: why the trajectory is refused (:func:`~.motion.rejected_status`).
             ident: the trajectory refused (none: seq 0).
         """
-        text = reason if reason.startswith("trajectory") else f"trajectory rejected: {reason}"
         with self._lock:
             motion = self._active
-            if motion is not None and "still executing trajectory" not in text:
-                text += f"; still executing trajectory {motion.ident.seq}"
-            who = ident or TrajectoryIdentity(0)
-            self._set_status(
-                MotionStatus(MotionState.REJECTED, text, seq=who.seq, stamp=who.stamp)
-            )
+            running = motion.ident.seq if motion is not None else 0
+            self._set_status(rejected_status(reason, ident or TrajectoryIdentity(0), running))
 
     def _joint_of(self, node_id: int) -> str:
         for a in self.config.axes:

@@ -53,7 +53,8 @@ under ``--log-level debug`` the frames the master sends are traced (:mod:`.bus_t
 
 ``~/motion_status`` carries the driver's :class:`~.motion.MotionStatus`: once configured the
 driver makes every status, REJECTED included (:meth:`~.driver.Epos2Driver.reject`); the node
-makes one itself only while it has no driver (before configure, after cleanup).
+makes one itself only while it has no driver (before configure, after cleanup): IDLE, and
+REJECTED for a trajectory by the same :func:`~.motion.rejected_status` as the driver.
 
 Parameters: :data:`~.parameters.DRIVER_PARAMETERS` and the robot description keys
 ``joint_names``, ``actuators.*`` and ``limits.*`` (pass ``--params-file robot.yaml``), which
@@ -110,7 +111,13 @@ from .errors import (
     TrajectoryRejected,
 )
 from .lifecycle_requests import resolve_transition
-from .motion import MotionState, MotionStatus, TrajectoryIdentity, next_trajectory_seq
+from .motion import (
+    MotionState,
+    MotionStatus,
+    TrajectoryIdentity,
+    next_trajectory_seq,
+    rejected_status,
+)
 from .pacing import BusPacer
 from .parameters import DRIVER_PARAMETERS
 from .protocol.commissioning import parse_overrides
@@ -673,10 +680,8 @@ class Epos2DriverNode(LifecycleNode):
             reason = f"trajectory refused: the node is {_state_label(state)}, not active"
             if driver is not None:
                 driver.reject(reason, TrajectoryIdentity(seq, stamp))
-            else:  # no driver, no motion status of its own: the node says it
-                self._publish_status(
-                    MotionStatus(MotionState.REJECTED, reason, seq=seq, stamp=stamp)
-                )
+            else:  # no driver, no motion status of its own: the node publishes the same status
+                self._publish_status(rejected_status(reason, TrajectoryIdentity(seq, stamp)))
             return
         start_delay = None  # a zero stamp: start now
         if stamp != (0, 0):

@@ -31,8 +31,8 @@ still unsent. (That the sender itself falls behind is detected from the clock by
 :meth:`~.master.IpmStreamer.check_keeping_up`.)
 
 The warning levels a report is decoded with default to the drive's own
-(:data:`DRIVE_UNDERFLOW_WARNING`, :data:`DRIVE_OVERFLOW_WARNING`, the defaults of
-0x20C4:02/03 in :mod:`.protocol.od`); the driver streams with its own levels
+(:data:`~.protocol.ipm.DRIVE_UNDERFLOW_WARNING`, :data:`~.protocol.ipm.DRIVE_OVERFLOW_WARNING`,
+the power-on values of 0x20C4:02/03); the driver streams with its own levels
 (:data:`~.master.STREAM_IPM_PARAMETERS`) and passes them.
 """
 
@@ -46,38 +46,17 @@ from typing import Deque, List, Optional
 
 from .errors import FlowControlError
 from .protocol.emcy_codes import BUFFER_ERROR_MASK, BufferStatusBit
-from .protocol.ipm import MIN_POINTS_BEFORE_START
-from .protocol.od import (
-    FIFO_CAPACITY,
-    INTERPOLATION_OVERFLOW_WARNING,
-    INTERPOLATION_UNDERFLOW_WARNING,
-    ObjectAddress,
-    build_epos2_od,
-)
+from .protocol.ipm import DRIVE_OVERFLOW_WARNING, DRIVE_UNDERFLOW_WARNING, MIN_POINTS_BEFORE_START
+from .protocol.od import FIFO_CAPACITY
 
 __all__ = [
     "FillReport",
     "FlowController",
     "HISTORY",
-    "DRIVE_UNDERFLOW_WARNING",
-    "DRIVE_OVERFLOW_WARNING",
 ]
 
 #: Reports per axis kept for the bounds of the fill (a few refill cycles' worth).
 HISTORY = 32
-
-
-def _drive_default(address: ObjectAddress) -> int:
-    """The default of ``address`` in the drive's object dictionary (:mod:`.protocol.od`)."""
-    entry = build_epos2_od(1).get_variable(address.index, address.subindex)
-    assert entry is not None and entry.default is not None, address
-    return int(entry.default)
-
-
-#: The drive's default underflow warning level 0x20C4:02, records (the object dictionary's).
-DRIVE_UNDERFLOW_WARNING = _drive_default(INTERPOLATION_UNDERFLOW_WARNING)
-#: The drive's default overflow warning level 0x20C4:03, records (the object dictionary's).
-DRIVE_OVERFLOW_WARNING = _drive_default(INTERPOLATION_OVERFLOW_WARNING)
 
 
 @dataclass(frozen=True)
@@ -152,7 +131,7 @@ class FlowController:
             final end record (time = 0).
         capacity: FIFO length of each drive (64 on EPOS2).
         target_fill: fill level to top up to; default: the drive's default overflow
-            warning level :data:`DRIVE_OVERFLOW_WARNING` (at most ``capacity``).
+            warning level :data:`~.protocol.ipm.DRIVE_OVERFLOW_WARNING` (at most ``capacity``).
         min_fill: smallest fill level allowed while moving (2 on EPOS2).
         report_latency: seconds within which a record sent before a report
             may be missing from it.

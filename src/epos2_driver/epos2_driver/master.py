@@ -138,7 +138,8 @@ __all__ = [
 
 #: IPM parameters the driver streams with: a wide FIFO warning band (0x20C4:02 underflow 16,
 #: 0x20C4:03 overflow 60) so that a refill starts well before the FIFO runs low. The drive's
-#: own levels are :data:`.flow.DRIVE_UNDERFLOW_WARNING` and :data:`.flow.DRIVE_OVERFLOW_WARNING`.
+#: own levels are :data:`.protocol.ipm.DRIVE_UNDERFLOW_WARNING` and
+#: :data:`.protocol.ipm.DRIVE_OVERFLOW_WARNING`.
 STREAM_IPM_PARAMETERS = IpmParameters(underflow_warning=16, overflow_warning=60)
 #: Seconds past the trajectory's duration before :meth:`IpmStreamer.run` gives up.
 END_MARGIN = 2.0

@@ -16,7 +16,13 @@ import threading
 from dataclasses import dataclass
 from typing import Tuple
 
-__all__ = ["MotionState", "MotionStatus", "TrajectoryIdentity", "next_trajectory_seq"]
+__all__ = [
+    "MotionState",
+    "MotionStatus",
+    "TrajectoryIdentity",
+    "next_trajectory_seq",
+    "rejected_status",
+]
 
 _sequence = itertools.count(1)
 _sequence_lock = threading.Lock()
@@ -82,3 +88,24 @@ class MotionStatus:
     stamp: Tuple[int, int] = (0, 0)
     active_seq: int = 0
     resampling_error: Tuple[float, ...] = ()
+
+
+def rejected_status(
+    reason: str, ident: TrajectoryIdentity, still_executing: int = 0
+) -> MotionStatus:
+    """The REJECTED status of a trajectory (the one place it is made).
+
+    Used by :meth:`Epos2Driver.reject <.driver.Epos2Driver.reject>` and, while there is no
+    driver (the node not configured), by the node itself.
+
+    Args:
+        reason: why the trajectory is refused; prefixed ``trajectory rejected:`` unless it
+            already starts with ``trajectory``.
+        ident: the trajectory refused.
+        still_executing: the trajectory the drives go on executing, 0 for none; the reason
+            then says so.
+    """
+    text = reason if reason.startswith("trajectory") else f"trajectory rejected: {reason}"
+    if still_executing and "still executing trajectory" not in text:
+        text += f"; still executing trajectory {still_executing}"
+    return MotionStatus(MotionState.REJECTED, text, seq=ident.seq, stamp=ident.stamp)

@@ -27,7 +27,13 @@ from typing import List, NamedTuple, Sequence, Tuple
 import numpy as np
 
 from .errors import TrajectoryRejected
-from .trajectory_message import MAX_TRAJECTORY_POINTS, TrajectoryArrays, trajectory_arrays
+from .trajectory_message import (
+    MAX_TRAJECTORY_POINTS,
+    TrajectoryArrays,
+    check_point_count,
+    checked_arrays,
+    trajectory_arrays,
+)
 
 __all__ = ["CdrTrajectory", "trajectory_stamp_from_cdr", "trajectory_from_cdr"]
 
@@ -191,12 +197,7 @@ def trajectory_from_cdr(data: bytes, max_points: int = MAX_TRAJECTORY_POINTS) ->
     reader.string()  # frame_id
     names = [reader.string() for _ in range(reader.u32())]
     count = reader.u32()
-    if count > max_points:
-        raise TrajectoryRejected(
-            f"trajectory has {count} points, more than the {max_points} the driver accepts; "
-            "split it",
-            value=count,
-        )
+    check_point_count(count, max_points)
     if count == 0:
         return CdrTrajectory(stamp, trajectory_arrays(names, []))
     start = reader.pos
@@ -208,11 +209,12 @@ def trajectory_from_cdr(data: bytes, max_points: int = MAX_TRAJECTORY_POINTS) ->
                 t0 = first.time_from_start.sec + first.time_from_start.nanosec * 1e-9
                 return CdrTrajectory(
                     stamp,
-                    TrajectoryArrays(
+                    checked_arrays(
                         names,
                         np.concatenate(([t0], times)),
                         np.vstack((first.positions, positions)),
                         np.vstack((first.velocities, velocities)) if given else None,
+                        max_points,
                     ),
                 )
         except ValueError:

@@ -53,6 +53,8 @@ __all__ = [
     "MODE_PROFILE_POSITION",
     "IPM_MIN_FIRMWARE",
     "MIN_POINTS_BEFORE_START",
+    "DRIVE_UNDERFLOW_WARNING",
+    "DRIVE_OVERFLOW_WARNING",
     "IpmParameters",
     "ParameterObject",
     "PARAMETER_OBJECTS",
@@ -78,6 +80,20 @@ IPM_MIN_FIRMWARE = 0x2101
 MIN_POINTS_BEFORE_START = 2
 
 _U8, _U16, _I8 = cod.UNSIGNED8, cod.UNSIGNED16, cod.INTEGER8
+
+
+def _drive_default(address: ObjectAddress) -> int:
+    entry = find_entry(address.index, address.subindex)
+    assert entry is not None
+    value = entry.power_on_value(0)
+    assert isinstance(value, int)
+    return value
+
+
+#: The drive's default underflow warning level 0x20C4:02, records (its power-on value).
+DRIVE_UNDERFLOW_WARNING = _drive_default(INTERPOLATION_UNDERFLOW_WARNING)
+#: The drive's default overflow warning level 0x20C4:03, records (its power-on value).
+DRIVE_OVERFLOW_WARNING = _drive_default(INTERPOLATION_OVERFLOW_WARNING)
 
 
 class ParameterObject(NamedTuple):
@@ -107,14 +123,6 @@ PARAMETER_OBJECTS: Tuple[ParameterObject, ...] = (
 )
 
 
-def _drive_default(address: ObjectAddress) -> int:
-    entry = find_entry(address.index, address.subindex)
-    assert entry is not None
-    value = entry.power_on_value(0)
-    assert isinstance(value, int)
-    return value
-
-
 @dataclass(frozen=True)
 class IpmParameters:
     """What the driver writes to a drive before interpolation starts: the FIFO warning levels.
@@ -132,8 +140,8 @@ class IpmParameters:
         ValueError: If a level is out of its range or the levels are not ordered.
     """
 
-    underflow_warning: int = _drive_default(INTERPOLATION_UNDERFLOW_WARNING)
-    overflow_warning: int = _drive_default(INTERPOLATION_OVERFLOW_WARNING)
+    underflow_warning: int = DRIVE_UNDERFLOW_WARNING
+    overflow_warning: int = DRIVE_OVERFLOW_WARNING
 
     def __post_init__(self) -> None:
         for f in fields(self):
