@@ -9,7 +9,9 @@ Rules (README "Pure core, thin ROS shell", docs/driver.md section 1):
 * ``epos2_driver.protocol`` is the protocol as data: it imports the standard library, numpy,
   canopen, its own modules and ``epos2_driver.errors``, nothing else;
 * ``epos2_driver`` never imports ``hybrid_kinematics`` or ``epos2_sim`` (the simulator and the
-  kinematics are not installed on a robot's driver host).
+  kinematics are not installed on a robot's driver host);
+* an ``epos2_driver`` module imports only from its own layer or those below
+  (:data:`DRIVER_LAYERS`, the layers its package docstring lists).
 """
 
 from __future__ import annotations
@@ -41,6 +43,35 @@ NODE_MODULES = frozenset(
         "hybrid_kinematics.urdf_joint_state_publisher",
         "hybrid_trajectory.trajectory_server",
     }
+)
+
+
+#: The layers of epos2_driver, bottom to top (epos2_driver/__init__.py lists them).
+DRIVER_LAYERS = (
+    ("errors", ("errors",)),
+    ("protocol", ("protocol",)),
+    (
+        "core",
+        (
+            "parameters",
+            "units",
+            "motion",
+            "referencing",
+            "trajectory_message",
+            "trajectory_cdr",
+            "resample",
+            "trajectory_check",
+            "drive_limits",
+            "bus_admission",
+            "trajectory_plan",
+            "stop_ramps",
+            "flow",
+        ),
+    ),
+    ("master", ("pacing", "bus", "master")),
+    ("device driver", ("controlled_stop", "driver")),
+    ("node helpers", ("diagnostics", "lifecycle_requests", "bus_trace", "log_bridge")),
+    ("ROS node", ("driver_node",)),
 )
 
 
@@ -212,3 +243,35 @@ def test_driver_imports_neither_kinematics_nor_simulator():
         if _top(imp.target) in ("hybrid_kinematics", "epos2_sim")
     ]
     assert offenders == []
+
+
+def _driver_layer(module: str) -> int:
+    rest = module.split(".")[1:]
+    for level, (_, names) in enumerate(DRIVER_LAYERS):
+        if rest and rest[0] in names:
+            return level
+    raise AssertionError(f"{module} is in no layer of DRIVER_LAYERS")
+
+
+def test_driver_modules_import_only_their_layer_and_below():
+    graph = import_graph("epos2_driver")
+    upward = [
+        f"{name} ({DRIVER_LAYERS[_driver_layer(name)][0]}) imports {target} "
+        f"({DRIVER_LAYERS[_driver_layer(target)][0]})"
+        for name, targets in graph.items()
+        if name != "epos2_driver"  # the package's re-exports
+        for target in targets
+        if target != "epos2_driver" and _driver_layer(target) > _driver_layer(name)
+    ]
+    assert upward == []
+
+
+def test_the_package_docstring_lists_every_module():
+    mods = modules_of("epos2_driver")
+    doc = ast.get_docstring(ast.parse(mods["epos2_driver"].path.read_text())) or ""
+    missing = [
+        name
+        for name, m in mods.items()
+        if not m.is_package and f":mod:`.{name.split('.', 1)[1]}`" not in doc
+    ]
+    assert missing == []

@@ -1,29 +1,63 @@
 """CANopen driver for Maxon EPOS2 drives in Interpolated Position Mode (PVT streaming).
 
-Layers, bottom to top (only the last imports rclpy):
+Every module, by layer, bottom to top; only the ROS node imports rclpy, and a module imports
+only from its own layer or those below (``tests/epos2_driver/test_epos2_layers.py``).
 
-* :mod:`.protocol` - the EPOS2 protocol as data: PVT record, object dictionary, PDO layout,
-  SDO/NMT commands, CiA 402, IPM sequence, EMCY codes, Hermite interpolation
-* :mod:`.errors` - the exception hierarchy (every error derives from :class:`Epos2Error`)
-* :mod:`.parameters` - the driver node's parameter table (names, ranges, defaults) and the
-  dispatch-loop period rule
+Base: :mod:`.errors`, the exception hierarchy (every error derives from :class:`Epos2Error`).
+
+Protocol, the EPOS2 as data (no I/O), :mod:`.protocol`:
+
+* :mod:`.protocol.epos2_facts` - the object dictionary of a real EPOS2 as a table (what exists)
+* :mod:`.protocol.od` - the canopen object dictionary built from it, the named objects
+* :mod:`.protocol.pdo_layout` - the driver's PDO layout and the CiA 301 procedure setting it
+* :mod:`.protocol.bus_load` - CAN bus time and the load of a PVT stream
+* :mod:`.protocol.commands` - SDO downloads, NMT commands and states, COB-IDs as data
+* :mod:`.protocol.commissioning` - the commissioning objects read at configure, their checks
+* :mod:`.protocol.cia402` - CiA 402 statusword decoding, controlword commands
+* :mod:`.protocol.ipm` - the IPM command sequence, the FIFO warning levels (drive defaults)
+* :mod:`.protocol.homing` - the EPOS2's homing methods, set-up writes, homing status
+* :mod:`.protocol.emcy_codes` - EMCY codes, error register and IPM buffer status bits
+* :mod:`.protocol.pvt` - the 8-byte PVT record (0x20C1)
+* :mod:`.protocol.hermite` - the drive's cubic interpolation between PVT points
+
+Core, pure (no I/O, no rclpy):
+
+* :mod:`.parameters` - the node's parameter table (names, ranges, defaults), the loop period
 * :mod:`.units` - joint values (SI) <-> drive units, from the robot description's actuators
-* :mod:`.referencing` - homing set-ups in SI, which axes are referenced, which joints a
-  trajectory moves (reference before motion)
+* :mod:`.motion` - the motion status (:class:`MotionStatus`), trajectory numbers, REJECTED
+* :mod:`.referencing` - homing set-ups in SI, which axes are referenced, what may move
 * :mod:`.trajectory_message` - the JointTrajectory message's shape checks, to plain arrays
+* :mod:`.trajectory_cdr` - a serialized JointTrajectory read straight into those arrays
+* :mod:`.resample` - a trajectory's curve resampled onto the drive's whole-ms PVT knots
 * :mod:`.trajectory_check` - whole-trajectory validation and encoding to PVT records
+* :mod:`.drive_limits` - every trajectory checked against the drives' own limits
+* :mod:`.bus_admission` - refusing a trajectory the bus cannot carry, before its first frame
+* :mod:`.trajectory_plan` - message to planned PVT knots, joint_trajectory_controller semantics
+* :mod:`.stop_ramps` - stop ramps that keep the axes on their path (all stop at once)
 * :mod:`.flow` - lockstep flow control of the drives' FIFOs
-* :mod:`.bus_admission` - refusing a trajectory the bus cannot carry (the load rule of
-  :mod:`.protocol.bus_load`), before its first frame
-* :mod:`.pacing` - the pacer every frame of the master goes through (paced to the bit rate,
-  a full SocketCAN transmit queue retried for a bounded time)
+
+Master, the bus I/O through the canopen package:
+
+* :mod:`.pacing` - the pacer every frame goes through (bit rate, a full transmit queue retried)
 * :mod:`.bus` - opening a CAN bus with a clear error; the paced, traced network
-* :mod:`.master` - one drive seen from the canopen master (:class:`Epos2Axis`, with the IPM
-  set-up :meth:`Epos2Axis.prepare_ipm`) and the lockstep streamer with the one streaming
-  loop (:class:`IpmStreamer`, :meth:`IpmStreamer.run`)
-* :mod:`.driver` - the device driver of a drive group: configure, enable, home, stream,
-  supervise, recover (:class:`Epos2Driver`); the owner of the motion status and of which
-  axes are referenced
+* :mod:`.master` - one drive (:class:`Epos2Axis`, IPM set-up :meth:`Epos2Axis.prepare_ipm`)
+  and the one lockstep streaming loop (:class:`IpmStreamer`, :meth:`IpmStreamer.run`)
+
+Device driver:
+
+* :mod:`.controlled_stop` - halt, wait for standstill, power stages off (shutdown, cleanup)
+* :mod:`.driver` - the drive group: configure, enable, home, stream, supervise, recover
+  (:class:`Epos2Driver`); makes every motion status, knows which axes are referenced
+
+Node helpers, what the node needs without rclpy:
+
+* :mod:`.diagnostics` - the ``/diagnostics`` entries as plain data (the node converts them)
+* :mod:`.lifecycle_requests` - a ``~/change_state`` request checked against the current state
+* :mod:`.bus_trace` - debug lines for the frames the master sends
+* :mod:`.log_bridge` - Python ``logging`` records to the node's ROS logger
+
+ROS node:
+
 * :mod:`.driver_node` - the managed ROS 2 node ``epos2_driver`` (not imported here)
 
 The simulated drives are the separate package ``epos2_sim``.
