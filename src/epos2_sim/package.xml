@@ -14,12 +14,14 @@
 
   <!-- exactly what the modules import (checked by tests/epos2_driver/test_epos2_package_deps.py):
        the protocol, bus and node of the driver; the description (joint scalings); the
-       kinematics (the drives start at the home pose); rclpy (epos2_driver_sim); canopen;
+       kinematics (the drives start at the home pose); rclpy and hybrid_interfaces
+       (epos2_driver_sim, its InjectEmcy service); canopen;
        python-can (sim_bus: the simulated SocketCAN interface is a python-can virtual bus). -->
   <exec_depend>epos2_driver</exec_depend>
   <exec_depend>hybrid_description</exec_depend>
   <exec_depend>hybrid_kinematics</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>hybrid_interfaces</exec_depend>
   <exec_depend>python3-can</exec_depend>
   <!-- canopen (LocalNode, the SDO server of each simulated drive): the rosdep pip key, as in
        epos2_driver; requirements.txt pins 2.4.1. -->

@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ComputeIK.srv"
   "srv/ComputeFK.srv"
   "srv/PlanLinear.srv"
+  "srv/InjectEmcy.srv"
   "action/MoveLinear.action"
   "action/MoveJoints.action"
   DEPENDENCIES

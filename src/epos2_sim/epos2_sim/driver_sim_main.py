@@ -13,6 +13,11 @@ where they start), before ``/joint_states`` appears: a trajectory published once
 moves. The lifecycle transitions alone (configure, activate) do not home: the axes then stay
 unreferenced until ``~/home``.
 
+Fault injection, simulator only: the service ``~/sim/inject_emcy``
+(``hybrid_interfaces/srv/InjectEmcy``) makes the simulated drive ``node_id`` raise a drive fault
+with EMCY ``code`` (:meth:`.sim_drive.SimDrive.inject_emcy`: the EMCY frame, the error history
+0x1003, the fault reaction into *Fault*), which the driver reports as a real drive's fault.
+
 SIGINT and SIGTERM stop the drives as the driver does on a real bus (halt, standstill, power
 stages off, final ``~/motion_status``, lifecycle shutdown); the simulated drives are closed
 after that, and the process exits 0.
@@ -21,17 +26,49 @@ after that, and the process exits 0.
 from __future__ import annotations
 
 import sys
-from typing import List, Optional
+from typing import Any, List, Optional, Tuple
 
 from rclpy.parameter import Parameter
 
 from epos2_driver.driver_node import Epos2DriverNode, init, spin
 from epos2_driver.errors import ConfigError
+from epos2_driver.protocol.emcy_codes import ErrorRegisterBit, describe_emcy
 from epos2_driver.units import axis_scalings
+from hybrid_interfaces.srv import InjectEmcy  # type: ignore[import-untyped]
 
 from .sim_bus import SIM_INTERFACE
 from .sim_group import SimulatedDrives
 from .sim_main import home_positions
+
+#: The fault injection service, on the driver node (simulator only).
+INJECT_EMCY_SERVICE = "~/sim/inject_emcy"
+
+
+def inject_emcy(
+    sims: SimulatedDrives, node_id: int, code: int, error_register: int = 0
+) -> Tuple[bool, str]:
+    """Make the simulated drive ``node_id`` raise a drive fault with EMCY ``code``.
+
+    Args:
+        sims: the simulated drives.
+        node_id: the drive.
+        code: the EMCY error code (not 0x0000, "no error").
+        error_register: the error register bits; 0: generic.
+
+    Returns:
+        ``(success, message)``: what was raised, or why nothing was.
+    """
+    drive = sims.drives.get(node_id)
+    if drive is None:
+        return False, f"no simulated drive {node_id} (the drives are {sorted(sims.drives)})"
+    if code == 0:
+        return False, "EMCY code 0x0000 means no error: give a fault code, e.g. 0x2310"
+    register = error_register or int(ErrorRegisterBit.GENERIC)
+    drive.inject_emcy(code, register)
+    return True, (
+        f"drive {node_id}: EMCY 0x{code:04X} ({describe_emcy(code)}), error register "
+        f"0x{register:02X} raised; the drive runs its fault reaction"
+    )
 
 
 def main(args: Optional[List[str]] = None) -> int:
@@ -70,6 +107,19 @@ def main(args: Optional[List[str]] = None) -> int:
         home_positions(),
         limits=description.joint_limits,
     ).start()
+
+    def on_inject(request: Any, response: Any) -> Any:
+        response.success, response.message = inject_emcy(
+            sims, int(request.node_id), int(request.code), int(request.error_register)
+        )
+        text = f"{INJECT_EMCY_SERVICE}: {response.message}"
+        if response.success:  # (rclpy: one severity per logging call site)
+            node.get_logger().warning(text)
+        else:
+            node.get_logger().error(text)
+        return response
+
+    node.create_service(InjectEmcy, INJECT_EMCY_SERVICE, on_inject)
     node.get_logger().info(
         f"{len(node_ids)} simulated EPOS2 drives on virtual:{channel}, the driver on "
         f"{SIM_INTERFACE}:{channel}"
