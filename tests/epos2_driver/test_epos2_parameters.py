@@ -104,3 +104,9 @@ def test_axis_config_checks_its_homing_against_the_joint(axes, joint_limits):
     ].position_to_counts(0.3)
     with pytest.raises(ConfigError, match="home_position of leg_a"):
         AxisConfig(axes[0].name, 1, axes[0], joint_limits[0], JointHoming(35, 0.1))
+
+
+def test_readme_node_table_names_every_driver_parameter():
+    readme = (REPO / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if line.startswith("| `epos2_driver` ("))
+    assert [p.name for p in DRIVER_PARAMETERS if f"`{p.name}`" not in row] == []
