@@ -26,7 +26,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import read_can_log  # noqa: E402
+from epos2_node_client import read_can_log, sim_process  # noqa: E402
 from ros_helpers import NodeProcess, call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
@@ -53,22 +53,7 @@ TARGET[1, 3] -= 0.05
 
 
 def _driver(tmp, name, log):
-    return NodeProcess(
-        "epos2_sim",
-        "epos2_driver_sim",
-        [
-            "--ros-args",
-            "-p",
-            f"can_channel:=bagreplay-{name}-{os.getpid()}",
-            "-p",
-            "heartbeat_timeout:=1.0",
-            "-p",
-            "status_timeout:=0.5",
-            "-p",
-            f"can_log:={log}",
-        ],
-        log_dir=tmp,
-    )
+    return sim_process(tmp, f"bagreplay-{name}-{os.getpid()}", ["-p", f"can_log:={log}"])
 
 
 def pvt_records(log):

@@ -26,7 +26,8 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from ros_helpers import NodeProcess, call  # noqa: E402
+from epos2_node_client import sim_process  # noqa: E402
+from ros_helpers import call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     SUCCEEDED,
@@ -62,22 +63,7 @@ def run_line_experiment(tmp: Path, domain_offset: int = 41) -> tuple[Path, List[
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("demo_report_test_client", context=ctx)
-    driver = NodeProcess(
-        "epos2_sim",
-        "epos2_driver_sim",
-        [
-            "--ros-args",
-            "-p",
-            f"can_channel:=demoreport-{os.getpid()}",
-            "-p",
-            f"can_log:={can_log}",
-            "-p",
-            "heartbeat_timeout:=1.0",
-            "-p",
-            "status_timeout:=0.5",
-        ],
-        log_dir=tmp,
-    )
+    driver = sim_process(tmp, f"demoreport-{os.getpid()}", ["-p", f"can_log:={can_log}"])
     server = server_process(tmp, "-p", f"default_period:={PERIOD}")
     client = ServerClient(node)
     moves: List[MoveOutcome] = []

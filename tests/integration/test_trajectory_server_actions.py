@@ -19,8 +19,8 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import NAMES  # noqa: E402
-from ros_helpers import NodeProcess, call  # noqa: E402
+from epos2_node_client import NAMES, sim_process  # noqa: E402
+from ros_helpers import call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     ABORTED,
@@ -68,20 +68,7 @@ def stack(tmp_path_factory):
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("trajectory_server_test_client", context=ctx)
-    driver = NodeProcess(
-        "epos2_sim",
-        "epos2_driver_sim",
-        [
-            "--ros-args",
-            "-p",
-            f"can_channel:=trajsrv-{os.getpid()}",
-            "-p",
-            "heartbeat_timeout:=1.0",
-            "-p",
-            "status_timeout:=0.5",
-        ],
-        log_dir=tmp,
-    )
+    driver = sim_process(tmp, f"trajsrv-{os.getpid()}")
     server = server_process(tmp, "-p", f"default_period:={PERIOD}")
     client = ServerClient(node)
     try:

@@ -16,6 +16,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
+from epos2_node_client import sim_process  # noqa: E402
 from ros_helpers import NodeProcess, share  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
@@ -90,26 +91,13 @@ def stack(domain, tmp_path_factory):
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("examples_test_client", context=ctx)
-    driver = NodeProcess(
-        "epos2_sim",
-        "epos2_driver_sim",
-        [
-            "--ros-args",
-            "-p",
-            f"can_channel:=examples-{os.getpid()}",
-            "-p",
-            "autostart:=true",
-            # the simulated drives share the driver's process: on a loaded machine their
-            # heartbeats and status TPDOs come later than real drives' (as the other
-            # end-to-end tests and bringup_sim.yaml allow)
-            "-p",
-            "heartbeat_timeout:=1.0",
-            "-p",
-            "status_timeout:=0.5",
-            "-p",
-            "master_heartbeat_timeout:=1.0",
-        ],
-        log_dir=tmp,
+    # the simulated drives share the driver's process: on a loaded machine their heartbeats
+    # and status TPDOs come later than real drives' (sim_process allows for it, as the other
+    # end-to-end tests and bringup_sim.yaml do); the drives' watch of the master's too
+    driver = sim_process(
+        tmp,
+        f"examples-{os.getpid()}",
+        ["-p", "autostart:=true", "-p", "master_heartbeat_timeout:=1.0"],
     )
     server = server_process(tmp)
     client = ServerClient(node)
