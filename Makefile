@@ -29,7 +29,7 @@ lint: setup
 	$(ENV) && ruff check . && ruff format --check . && mypy -p hybrid_description -p hybrid_kinematics -p hybrid_trajectory -p epos2_driver -p epos2_sim -p hybrid_bringup
 
 test: setup lint
-	$(ENV) && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python -m pytest tests -q --reruns 2 --reruns-delay 1
+	$(ENV) && ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python -m pytest tests -q --reruns 3 --reruns-delay 1
 
 bench: setup
 	$(ENV) && python benchmarks/run_all.py

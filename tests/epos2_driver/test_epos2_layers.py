@@ -222,7 +222,10 @@ def test_node_modules_exist():
 
 
 def test_protocol_is_data_only():
+    # the protocol's Hermite is the shared one of the robot description (the ladder's bottom,
+    # numpy only), which the trajectory planner uses too
     allowed = {"numpy", "canopen"}
+    allowed_modules = {"hybrid_description.hermite"}
     offenders = []
     for name, _, imp in _all_imports("epos2_driver"):
         if not name.startswith("epos2_driver.protocol"):
@@ -231,7 +234,12 @@ def test_protocol_is_data_only():
         inside = imp.target.startswith("epos2_driver.protocol") or imp.target == (
             "epos2_driver.errors"
         )
-        if not (inside or top in sys.stdlib_module_names or top in allowed):
+        if not (
+            inside
+            or top in sys.stdlib_module_names
+            or top in allowed
+            or imp.target in allowed_modules
+        ):
             offenders.append(f"{name} line {imp.line}: {imp.target}")
     assert offenders == []
 

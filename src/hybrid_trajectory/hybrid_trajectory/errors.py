@@ -14,10 +14,7 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Optional
-
-if TYPE_CHECKING:
-    from .server_goals import ErrorCode
+from typing import Optional
 
 __all__ = [
     "TrajectoryError",
@@ -109,7 +106,8 @@ class GoalError(TrajectoryError, ValueError):
     """A goal (or request) that cannot be executed, with the result code that says why.
 
     Args:
-        code: the result's error code.
+        code: the result's error code (a :class:`~hybrid_trajectory.server_goals.ErrorCode`;
+            typed ``int`` here, which it is, so that this module imports no other).
         message: the reason, naming the field and the value.
 
     Attributes:
@@ -117,7 +115,7 @@ class GoalError(TrajectoryError, ValueError):
         message: as given.
     """
 
-    def __init__(self, code: ErrorCode, message: str) -> None:
+    def __init__(self, code: int, message: str) -> None:
         self.code = code
         self.message = message
         super().__init__(message)
