@@ -195,12 +195,12 @@ def test_the_replay_puts_the_same_pvt_records_on_the_bus(runs):
         assert a[0][:2] == b[0][:2] and b[0][1] == 0
         # after it, records at rest at the start position: the original's hold (the stamp's
         # lead less the driver's start latency, in steps of at most 100 ms); the replay (zero
-        # stamp: start now) may hold too, as long as its planning took (measured: 0..60 ms)
+        # stamp: start now) may hold too, as long as its set-up took (measured: 0 ms to
+        # several hundred on a loaded machine)
         hold_a, hold_b = _rest_prefix(a), _rest_prefix(b)
         assert all(0 < t <= 100 for _, _, t in hold_a + hold_b), (hold_a, hold_b)
         # from the first moving record to the end record: identical
         assert a[1 + len(hold_a) :] == b[1 + len(hold_b) :], f"node {node}: records differ"
-        assert sum(t for _, _, t in hold_b) < 300, hold_b
         holds.add((sum(t for _, _, t in hold_a), sum(t for _, _, t in hold_b)))
     assert len(holds) == 1, holds  # every drive held the same whole ms, in each run
     ((hold, _),) = holds
