@@ -201,9 +201,11 @@ def test_the_replay_puts_the_same_pvt_records_on_the_bus(runs):
         assert all(0 < t <= 100 for _, _, t in hold_a + hold_b), (hold_a, hold_b)
         # from the first moving record to the end record: identical
         assert a[1 + len(hold_a) :] == b[1 + len(hold_b) :], f"node {node}: records differ"
-        holds.add((sum(t for _, _, t in hold_a), sum(t for _, _, t in hold_b)))
-    assert len(holds) == 1, holds  # every drive held the same whole ms, in each run
-    ((hold, _),) = holds
+        # a slow first segment (0 rpm, same count) looks like rest too, in both runs alike:
+        # the difference of the two holds is the stamp's wait, the same for every drive
+        holds.add(sum(t for _, _, t in hold_a) - sum(t for _, _, t in hold_b))
+    assert len(holds) == 1, holds  # every drive waited the same whole ms
+    (hold,) = holds
     assert lead_ms - 1000 - 2 <= hold <= lead_ms - 300 + 2, (hold, lead_ms)
     motion = [len(replay[n]) - 1 for n in NODE_IDS]
     print(
