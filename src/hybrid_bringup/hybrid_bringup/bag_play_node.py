@@ -16,11 +16,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
 import threading
 import time
-from types import FrameType
 from typing import Any, Dict, List, Optional, Sequence
 
 import rclpy
@@ -29,6 +27,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]
+
+from hybrid_bringup.bringup.signals import install_stop_handlers
 
 from .bag_record_node import message_class, rclpy_qos
 from .bags.reader import BagMessage, BagReader, BagTopic
@@ -204,13 +204,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"bag_play: error: {exc}", file=sys.stderr)
         sys.exit(2)
 
-    stop = threading.Event()
-
-    def on_signal(signum: int, frame: Optional[FrameType]) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    stop = install_stop_handlers("bag_play", announce=False)
     rclpy.init(args=full, signal_handler_options=SignalHandlerOptions.NO)
     code = 0
     player: Optional[BagPlayer] = None

@@ -15,10 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import signal
 import sys
-import threading
-from types import FrameType
 from typing import Any, Dict, List, Optional, Sequence
 
 import rclpy
@@ -27,6 +24,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
+
+from hybrid_bringup.bringup.signals import install_stop_handlers
 
 from .bags.recording import normalize_topic, selected, subscription_qos
 from .bags.writer import BagWriter, TopicQos
@@ -170,13 +169,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"bag_record: error: {exc}", file=sys.stderr)
         sys.exit(2)
 
-    stop = threading.Event()
-
-    def on_signal(signum: int, frame: Optional[FrameType]) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    stop = install_stop_handlers("bag_record", announce=False)
     rclpy.init(args=full, signal_handler_options=SignalHandlerOptions.NO)
     node: Optional[BagRecorder] = None
     executor = SingleThreadedExecutor()

@@ -11,16 +11,20 @@ from typing import Optional
 __all__ = ["install_stop_handlers"]
 
 
-def install_stop_handlers(prog: str) -> threading.Event:
+def install_stop_handlers(prog: str, announce: bool = True) -> threading.Event:
     """Handle SIGINT and SIGTERM by setting the returned event (instead of raising).
 
-    The first signal sets the event and prints one line; later ones are only noted, so a
-    second Ctrl-C does not cut the ordered stop short. (The children are in their own
-    process groups: a Ctrl-C in the terminal reaches this process only.)
+    The first signal sets the event and, with ``announce``, prints one line; later ones are
+    only noted, so a second Ctrl-C does not cut the ordered stop short. (The children are in
+    their own process groups: a Ctrl-C in the terminal reaches this process only.) The bag
+    tools pass ``announce=False``: they only stop.
     """
     stop = threading.Event()
 
     def on_signal(signum: int, frame: Optional[FrameType]) -> None:
+        if not announce:
+            stop.set()
+            return
         name = signal.Signals(signum).name
         if stop.is_set():
             print(f"{prog}: {name} again: already stopping", file=sys.stderr, flush=True)
