@@ -1125,15 +1125,20 @@ class SimClock:
     """Steps a set of :class:`SimDrive` in real time from a background thread.
 
     A real drive runs in real time whatever the host does, so the clock does not lose time
-    when its thread is held up (a loaded machine, the GIL): it catches up, at most
-    ``max_catch_up`` of simulated time (in steps of ``dt``) between two looks at the wall
-    clock, until the simulated time is the wall time again. Only a gap longer than
-    :data:`RESYNC_AFTER` (a suspended process) is skipped.
+    when its thread is held up (a loaded machine, the GIL): at every look at the wall clock it
+    steps the drives (in steps of ``dt``) until the simulated time is the wall time again.
+    A lag never accumulates: a clock that caught up only part of it per look would fall
+    further behind at every look on a starved host, and the drives would consume their
+    FIFOs late by as much (observed: 0.6 s behind after a 1 s stream). Between two slices of
+    at most ``max_catch_up`` simulated time it gives the other threads a moment, so the frames
+    that arrived meanwhile (the receive thread's) reach the drives before they are stepped
+    past the frames' time. Only a gap longer than :data:`RESYNC_AFTER` (a suspended
+    process) is skipped.
 
     Args:
         drives: The drives to step together (anything with ``step(dt)``).
         dt: Step size in seconds.
-        max_catch_up: Most simulated time stepped in one go when behind, s.
+        max_catch_up: Most simulated time stepped without a pause for the other threads, s.
 
     Attributes:
         max_lag: The largest lag behind the wall time seen, s.
@@ -1144,6 +1149,8 @@ class SimClock:
 
     #: A lag longer than this (s) is not caught up but skipped.
     RESYNC_AFTER = 1.0
+    #: Pause (s) between two slices of a catch-up, for the receive threads.
+    SLICE_PAUSE = 0.0002
 
     def __init__(self, drives: Sequence[SimDrive], dt: float = 0.001, max_catch_up: float = 0.01):
         if dt <= 0 or max_catch_up < dt:
@@ -1187,13 +1194,19 @@ class SimClock:
         while not self._stop.is_set():
             lag = time.monotonic() - next_tick
             self.max_lag = max(self.max_lag, lag)
-            steps = min(max(1, int(lag / self.dt) + 1), max_steps)
-            for _ in range(steps):
-                for drive in self.drives:
-                    drive.step(self.dt)
-            next_tick += steps * self.dt
+            if lag > self.RESYNC_AFTER:
+                next_tick = time.monotonic()  # suspended: do not replay the gap
+                continue
+            steps = max(1, int(lag / self.dt) + 1)
+            while steps > 0 and not self._stop.is_set():
+                chunk = min(steps, max_steps)
+                for _ in range(chunk):
+                    for drive in self.drives:
+                        drive.step(self.dt)
+                next_tick += chunk * self.dt
+                steps -= chunk
+                if steps > 0:
+                    time.sleep(self.SLICE_PAUSE)  # frames received meanwhile go in first
             delay = next_tick - time.monotonic()
             if delay > 0:
                 self._stop.wait(delay)
-            elif delay < -self.RESYNC_AFTER:
-                next_tick = time.monotonic()  # suspended: do not replay the gap
