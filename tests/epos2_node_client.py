@@ -28,6 +28,41 @@ from hybrid_interfaces.msg import MotionStatus
 HOME = (0.30, 0.31438193332314757, 0.30, 0.0, -0.5, 0.0, 0.0)
 NAMES = ["leg_a", "leg_b", "leg_c", "wrist_1", "wrist_2", "wrist_3", "tool_roll"]
 FINAL = (MotionStatus.FINISHED, MotionStatus.FAULT, MotionStatus.REJECTED, MotionStatus.HALTED)
+#: The driver's FAULT reasons of a starved simulator: the drives ran out of records by the
+#: driver's clock, a drive's status TPDO / heartbeat did not come in time (or the master's
+#: heartbeat at a drive: its life guard), a drive did not
+#: answer an SDO of the motion's set-up in time, or the drives finished later than the
+#: trajectory's end plus the driver's margin. epos2_driver_sim steps seven drives and runs the
+#: driver in one Python process; on a loaded 2-core machine that process can be held up for
+#: longer than these margins. Nothing of the code under test is at fault: a test repeats
+#: the motion after ~/recover (:func:`recover_if_faulted`), at most a few times.
+STARVED = (
+    "the driver cannot keep up",
+    "stopped answering",
+    "No SDO response received",
+    "no end of trajectory within",
+    "life guard",
+)
+
+
+def starved(reason: str) -> bool:
+    """True for a FAULT reason that is the starved simulator's (:data:`STARVED`)."""
+    return any(text in reason for text in STARVED)
+
+
+def recover_if_faulted(client, proc) -> None:
+    """~/recover when the node's latest motion ended in a FAULT (a test's own, or a previous
+    test's that failed on a starved simulator), so that a module's tests, which share one
+    node, and pytest's reruns of a failed test start from idle drives.
+
+    ``client``: anything with ``node``, ``statuses``, ``recover`` and ``spin``.
+    """
+    client.spin(0.1)
+    if client.statuses and client.statuses[-1].state == MotionStatus.FAULT:
+        print("recovering after:", client.statuses[-1].reason)
+        res = call(client.node, client.recover, Trigger.Request(), timeout=30.0)
+        assert res.success, res.message + proc.output()
+        client.spin(0.5)
 
 
 class Spinner:

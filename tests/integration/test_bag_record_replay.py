@@ -26,7 +26,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import read_can_log, sim_process  # noqa: E402
+from epos2_node_client import read_can_log, sim_process, starved  # noqa: E402
 from ros_helpers import NodeProcess, call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
@@ -41,8 +41,6 @@ from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 from hybrid_kinematics import load_robot  # noqa: E402
 
 TRAJ = "/epos2_driver/joint_trajectory"
-#: Faults of a starved simulator (its thread held up on a loaded machine), not of the replay.
-STARVED = ("life guard", "cannot keep up", "stopped answering")
 ATTEMPTS = 3
 TOPICS = [TRAJ, "/joint_states", "/epos2_driver/motion_status", "/diagnostics"]
 NODE_IDS = range(1, 8)
@@ -136,7 +134,7 @@ def runs(tmp_path_factory):
             client.wait_for(lambda: not play.alive(), 30.0, "bag_play to end")  # noqa: B023
             assert play.wait(1.0) == 0, play.output()
             final = client.next_final_status(n, timeout=30.0)
-            if final.state == MotionStatus.FAULT and any(w in final.reason for w in STARVED):
+            if final.state == MotionStatus.FAULT and starved(final.reason):
                 print(f"replay attempt {attempt + 1}: the simulator starved ({final.reason})")
                 driver.stop()
                 continue

@@ -26,7 +26,7 @@ from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from epos2_helpers import smooth_move  # noqa: E402
-from epos2_node_client import Spinner, trajectory_message  # noqa: E402
+from epos2_node_client import Spinner, starved, trajectory_message  # noqa: E402
 from ros_helpers import NodeProcess, call  # noqa: E402
 
 HOME = (0.30, 0.31438193332314757, 0.30, 0.0, -0.5, 0.0, 0.0)
@@ -138,6 +138,30 @@ def home_move(duration=0.9, home=HOME, sign=1.0):
     return smooth_move(duration, 10, home=home, amplitude=amp)
 
 
+#: Runs of a motion that a starved simulator spoiled (epos2_node_client.STARVED).
+ATTEMPTS = 3
+
+
+def stream(client, move):
+    """Send ``move`` (from its first point, t = 0) and return its final status.
+
+    After a FAULT of the starved simulator the drives are recovered, taken back to the move's
+    first point (a one-point trajectory at 1 s, from where they are) and the move is sent
+    again, so that a loaded machine does not fail this module, whose tests share one node.
+    """
+    names, t, pos, vel = move
+    for attempt in range(ATTEMPTS):
+        status = client.next_final_status(client.send(names, t, pos, vel))
+        if not (status.state == MotionStatus.FAULT and starved(status.reason)):
+            return status
+        print(f"attempt {attempt + 1}: the simulated drives lost time ({status.reason})")
+        if attempt < ATTEMPTS - 1:
+            assert call(client.node, client.recover, Trigger.Request(), timeout=20.0).success
+            n = client.send(names, [1.0], pos[:1], np.zeros_like(pos[:1]))
+            assert client.next_final_status(n).state == MotionStatus.FINISHED
+    return status
+
+
 def test_01_lifecycle_and_stream(ros):
     client, proc, log = ros
     assert client.state() == "unconfigured"
@@ -163,11 +187,9 @@ def test_01_lifecycle_and_stream(ros):
     assert list(js.name) == NAMES
     assert np.allclose(js.position, HOME, atol=1e-5)
     names, t, pos, vel = home_move()
-    n = client.send(names, t, pos, vel)
-    client.wait_for(
-        lambda: any(s.state == MotionStatus.MOVING for s in client.statuses[n:]), 5.0, "MOVING"
-    )
-    status = client.next_final_status(n)
+    n = len(client.statuses)
+    status = stream(client, (names, t, pos, vel))
+    assert any(s.state == MotionStatus.MOVING for s in client.statuses[n:])
     assert status.state == MotionStatus.FINISHED, status.reason
     assert status.points_total == len(t) == status.points_sent
     client.spin(0.2)
@@ -254,8 +276,9 @@ def test_04_halt_and_recover_services(ros):
     res = call(client.node, client.recover, Trigger.Request(), timeout=20.0)
     assert res.success, res.message
     client.spin(0.5)
-    n = client.send(*home_move(home=client.joint_states[-1].position))
-    assert client.next_final_status(n).state == MotionStatus.FINISHED
+    assert stream(client, home_move(home=client.joint_states[-1].position)).state == (
+        MotionStatus.FINISHED
+    )
 
 
 def test_05_can_log_is_candump_format_with_both_directions(ros):

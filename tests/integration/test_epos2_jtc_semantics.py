@@ -38,7 +38,7 @@ from hybrid_description import load_description  # noqa: E402
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from epos2_node_client import Spinner  # noqa: E402
+from epos2_node_client import Spinner, recover_if_faulted  # noqa: E402
 from ros_helpers import NodeProcess, call  # noqa: E402
 
 NAMES = ["leg_a", "leg_b", "leg_c", "wrist_1", "wrist_2", "wrist_3", "tool_roll"]
@@ -188,12 +188,7 @@ def ros(tmp_path_factory):
 def recovered(ros):
     """Each test starts from idle drives: one that ended in a FAULT does not spoil the next."""
     client, proc, _ = ros
-    client.spin(0.1)
-    if client.statuses and client.statuses[-1].state == MotionStatus.FAULT:
-        print("recovering after:", client.statuses[-1].reason)
-        res = call(client.node, client.recover, Trigger.Request(), timeout=30.0)
-        assert res.success, res.message + proc.output()
-        client.spin(0.5)
+    recover_if_faulted(client, proc)
     yield
 
 

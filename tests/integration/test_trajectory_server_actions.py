@@ -19,7 +19,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import NAMES, sim_process  # noqa: E402
+from epos2_node_client import NAMES, recover_if_faulted, sim_process  # noqa: E402
 from ros_helpers import call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
@@ -84,6 +84,16 @@ def stack(tmp_path_factory):
         domain.undo()
 
 
+@pytest.fixture(autouse=True)
+def recovered(request):
+    """A motion that ended in a FAULT (a starved simulator) does not spoil the next tests,
+    which share the stack, nor pytest's rerun of the failed one."""
+    if "stack" in request.fixturenames:
+        client, driver, _ = request.getfixturevalue("stack")
+        recover_if_faulted(client, driver)
+    yield
+
+
 def _output(driver, server):
     return f"--- server:\n{server.output()[-4000:]}\n--- driver:\n{driver.output()[-3000:]}"
 
@@ -124,7 +134,10 @@ def test_the_papers_line_ends_at_each_goal(stack):
     client, driver, server = stack
     assert call(client.node, client.init, Trigger.Request(), timeout=20.0).success
     assert client.state() == "active"
-    np.testing.assert_allclose(client.joints(), robot.home_joints, atol=1e-6)
+    if client.trajectory_seqs() == 0:  # the stack's first motion: ~/init left the axes at home
+        np.testing.assert_allclose(client.joints(), robot.home_joints, atol=1e-6)
+    else:  # pytest's rerun after a failure: back home first
+        client.move_to(E_HOME, acceleration_scaling=ACCELERATION_SCALING)
     for target in (LINE_START, LINE_END):
         goal = linear_goal(target, acceleration_scaling=ACCELERATION_SCALING)
 

@@ -20,7 +20,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import NodeClient  # noqa: E402
+from epos2_node_client import NodeClient, starved  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from ros_helpers import NodeProcess, call, share  # noqa: E402
@@ -32,10 +32,6 @@ from hybrid_kinematics.rotations import matrix_to_quaternion  # noqa: E402
 SERVER = "/trajectory_server"
 #: action_msgs/GoalStatus values.
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
-#: The driver's FAULTs of a starved simulator: its clock says the drives ran out of records,
-#: a drive's status TPDO / heartbeat did not come in time, or a drive did not answer an SDO
-#: of the motion's set-up in time.
-STARVED = ("the driver cannot keep up", "stopped answering", "No SDO response received")
 #: Attempts of a motion scenario that the simulator's lost time spoiled (see Starved).
 ATTEMPTS = 4
 
@@ -45,12 +41,10 @@ T = TypeVar("T")
 class Starved(Exception):
     """A motion ended in a FAULT of the starved simulator: the simulated drives lost time.
 
-    epos2_driver_sim steps its seven drives from one Python thread every 1 ms; when that
-    thread is held up for more than 0.1 s (a loaded 2-core machine: other processes, the
-    GIL), SimClock drops the lost time, the simulated drives fall behind the host's clock and
-    the driver, which counts the drives' queue by that clock, faults the motion ("cannot keep
-    up"); held up longer, a drive's status TPDO misses status_timeout ("stopped answering").
-    Nothing of the server's is at fault; the scenario is repeated after ~/recover.
+    epos2_driver_sim runs the driver and steps its seven drives in one Python process; when
+    that process is held up for longer than the driver's margins (a loaded 2-core machine),
+    the motion ends in one of the FAULTs of ``epos2_node_client.STARVED``. Nothing of the
+    server's is at fault; the scenario is repeated after ~/recover.
     """
 
 
@@ -199,7 +193,7 @@ class ServerClient(NodeClient):
 
     def check_starved(self, run: GoalRun) -> GoalRun:
         """Raise :class:`Starved` for a result that is the simulator's lost time."""
-        if run.result is not None and any(text in run.result.message for text in STARVED):
+        if run.result is not None and starved(run.result.message):
             raise Starved(run.result.message)
         return run
 

@@ -16,11 +16,10 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import sim_process  # noqa: E402
+from epos2_node_client import sim_process, starved  # noqa: E402
 from ros_helpers import NodeProcess, share  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
-    STARVED,
     ServerClient,
     call,
     own_domain,
@@ -30,7 +29,7 @@ from test_trajectory_server_client import (  # noqa: E402
 from hybrid_kinematics import load_robot  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples"
-#: Runs of move_tool.py allowed when the simulated drives lost time (see STARVED).
+#: Runs of move_tool.py allowed when the simulated drives lost time (epos2_node_client.STARVED).
 ATTEMPTS = 3
 
 
@@ -122,7 +121,7 @@ def test_move_tool_goes_there_and_back(stack):
             # a relative goal: from wherever a spoiled attempt left the tool
             before = robot.forward(client.standstill())[:3, 3]
             done = run_example("move_tool.py", str(dy))
-            if done.returncode == 0 or not any(text in done.stdout for text in STARVED):
+            if done.returncode == 0 or not starved(done.stdout):
                 break
             print(f"attempt {attempt + 1}: the simulated drives lost time; again")
             assert call(client.node, client.recover, Trigger.Request(), timeout=20.0).success
