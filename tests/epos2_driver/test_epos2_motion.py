@@ -20,3 +20,16 @@ def test_the_trajectory_still_executing_is_named_once():
     again = rejected_status(status.reason, ident, still_executing=4)
     assert again.reason == status.reason
     assert rejected_status("too fast", ident).reason == "trajectory rejected: too fast"
+
+
+def test_the_states_are_the_messages_constants():
+    # The driver's core stays free of generated messages; the node publishes state by value,
+    # so the two lists must agree name for name and value for value.
+    from hybrid_interfaces.msg import MotionStatus as Msg
+
+    constants = {
+        name: getattr(Msg, name)
+        for name in dir(Msg)
+        if name.isupper() and isinstance(getattr(Msg, name), int) and not name.startswith("_")
+    }
+    assert constants == {m.name: m.value for m in MotionState}
