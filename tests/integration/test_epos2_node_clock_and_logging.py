@@ -14,7 +14,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from epos2_helpers import smooth_move  # noqa: E402
-from epos2_node_client import HOME, sim_client  # noqa: E402
+from epos2_node_client import HOME, recover_if_faulted, sim_client  # noqa: E402
 
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 
@@ -30,6 +30,14 @@ def ros(tmp_path_factory):
         f"clock-{os.getpid()}",
         ["-p", "use_sim_time:=true", "-p", "autostart:=true", "--log-level", "debug"],
     )
+
+
+@pytest.fixture(autouse=True)
+def recovered(ros):
+    """A motion that ended in a FAULT (a starved simulator) does not spoil the next tests,
+    which share the node, nor pytest's rerun of the failed one."""
+    recover_if_faulted(*ros)
+    yield
 
 
 def test_use_sim_time_without_clock_still_autostarts_and_publishes(ros):
