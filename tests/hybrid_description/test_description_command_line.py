@@ -10,6 +10,7 @@ from hybrid_description import (
     check_value,
 )
 from hybrid_description.command_line import (
+    FileValue,
     ParameterAssignment,
     parameter_assignments,
     value_kind,
@@ -136,3 +137,59 @@ def test_errors_summarise_on_one_line():
     assert ParameterError(["x = 0 is below its minimum 1"], "of node /n").summary == (
         "invalid parameters of node /n: x = 0 is below its minimum 1"
     )
+
+
+def test_a_second_params_file_of_another_type_is_found_for_the_nodes_it_names(tmp_path):
+    # rcl keeps the first file's double and drops the second file's string without a word;
+    # the node must refuse it, naming the key, the value and the file.
+    first, second = tmp_path / "robot.yaml", tmp_path / "overrides.yaml"
+    first.write_text("/**:\n  ros__parameters:\n    geometry:\n      d_b: 0.5\n")
+    second.write_text(
+        "/**:\n"
+        "  ros__parameters:\n"
+        "    geometry:\n"
+        "      d_b: abc\n"  # of another type
+        "      d_a: -0.05\n"  # fine
+        "    robot_name: '7'\n"  # quoted: a string, as declared
+        "/robot1/ik_server:\n"
+        "  ros__parameters:\n"
+        "    limits:\n"
+        "      velocity: [1, 2, 3, 4, 5, 6, 7]\n"
+        "robot2:\n"  # the nested namespace form
+        "  ik_server:\n"
+        "    ros__parameters:\n"
+        "      geometry:\n"
+        "        h_z: 1\n"
+    )
+    argv = ["x", "--ros-args", "--params-file", str(first), "--params-file", str(second)]
+    assert wrong_type_assignments(argv, PARAMETER_SPECS, FQN) == [
+        f"geometry.d_b = 'abc' is a string, expected a double (in {second})"
+    ]
+    robot1 = wrong_type_assignments(argv, PARAMETER_SPECS, "/robot1/ik_server")
+    assert robot1[1:] == [
+        "limits.velocity = [1, 2, 3, 4, 5, 6, 7] is an integer array, expected a double array "
+        f"(write it with a decimal point, e.g. 1.0) (in {second})"
+    ]
+    robot2 = wrong_type_assignments(argv, PARAMETER_SPECS, "/robot2/ik_server")
+    assert robot2[1:] == [
+        "geometry.h_z = 1 is an integer, expected a double (write it with a decimal point, "
+        f"e.g. 1.0) (in {second})"
+    ]
+    # outside --ros-args, a --params-file is the program's own argument, not rcl's
+    assert wrong_type_assignments(["x", "--params-file", str(second)], PARAMETER_SPECS, FQN) == []
+
+
+@pytest.mark.parametrize(
+    "key, node, matches",
+    [
+        ("/**", "/ik_server", True),
+        ("/**", "/robot1/ik_server", True),
+        ("/ik_server", "/robot1/ik_server", False),
+        ("/**/ik_server", "/robot1/ik_server", True),
+        ("/robot1/*", "/robot1/ik_server", True),
+        ("/robot1/*", "/robot2/ik_server", False),
+        ("/ik_*", "/ik_server", True),
+    ],
+)
+def test_a_files_node_key_matches_as_rcl_matches_it(key, node, matches):
+    assert FileValue("f.yaml", key, "x", "double", "1.0").applies_to(node) is matches

@@ -132,9 +132,9 @@ def test_a_params_file_with_wrong_types_is_refused_naming_each_key(tmp_path):
     assert done.returncode == 2
     assert done.stderr.strip() == (
         "ik_server: error: invalid robot description of node /ik_server: "
-        "robot_name = 7 is an integer, expected a string; "
+        f"robot_name = 7 is an integer, expected a string (in {path}); "
         "geometry.h_x = 0 is an integer, expected a double (write it with a decimal point, "
-        "e.g. 1.0)"
+        f"e.g. 1.0) (in {path})"
     )
 
 

@@ -70,7 +70,7 @@ import threading
 import time
 import traceback
 from types import FrameType
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import can
 import canopen
@@ -95,8 +95,11 @@ from sensor_msgs.msg import JointState  # type: ignore[import-untyped]
 from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 from trajectory_msgs.msg import JointTrajectory  # type: ignore[import-untyped]
 
-from hybrid_description import RobotDescription, description_from_parameters
-from hybrid_description.ros_parameters import declare_description_parameters, descriptor_for
+from hybrid_description import ParameterError, RobotDescription, description_from_parameters
+from hybrid_description.ros_parameters import (
+    declare_checked_parameters,
+    declare_description_parameters,
+)
 from hybrid_interfaces.msg import MotionStatus as MotionStatusMsg  # type: ignore[import-untyped]
 
 from . import log_bridge
@@ -164,6 +167,8 @@ class Epos2DriverNode(LifecycleNode):
         parameter_defaults: defaults that replace those of
             :data:`~.parameters.DRIVER_PARAMETERS` (a parameter file or ``-p`` still wins),
             e.g. the simulated drives' start pose as ``home_position``.
+        argv: the process's command line, for the type check of ``-p`` and parameter-file
+            values (default ``sys.argv``).
         **kwargs: passed to :class:`rclpy.lifecycle.LifecycleNode` (``context``,
             ``parameter_overrides``, ...).
 
@@ -173,9 +178,16 @@ class Epos2DriverNode(LifecycleNode):
 
     Raises:
         KeyError: ``parameter_defaults`` names a parameter the node does not have.
+        ParameterError: a parameter out of its range or of another type (a DescriptionError
+            for the robot description's keys), one line per key.
     """
 
-    def __init__(self, parameter_defaults: Optional[Dict[str, Any]] = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        parameter_defaults: Optional[Dict[str, Any]] = None,
+        argv: Optional[Sequence[str]] = None,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(NODE_NAME, **kwargs)
         defaults = dict(parameter_defaults or {})
         unknown = set(defaults) - {p.name for p in DRIVER_PARAMETERS}
@@ -185,11 +197,14 @@ class Epos2DriverNode(LifecycleNode):
         self._log_handler: Optional[log_bridge.RosLogHandler] = log_bridge.install(
             self.get_logger()
         )
-        for p in DRIVER_PARAMETERS:
-            self.declare_parameter(p.name, defaults.get(p.name, p.default), descriptor_for(p.spec))
+        # Every bad value at once, each naming its key (a ParameterError, which main() turns
+        # into one line and exit code 2), also a -p or parameter-file value of another type.
+        declare_checked_parameters(
+            self, [(p.spec, defaults.get(p.name, p.default)) for p in DRIVER_PARAMETERS], argv
+        )
         # The robot description, read the way ik_server reads it: every key of robot.yaml as a
         # read-only parameter. A bad one fails configure with the DescriptionError's text.
-        self._description_values = declare_description_parameters(self)
+        self._description_values = declare_description_parameters(self, argv=argv)
         # Serialises lifecycle transitions (services, autostart, the shutdown on a signal).
         self._transition_lock = threading.RLock()
         self._shutdown_reason = ""
@@ -871,10 +886,34 @@ def init(args: Optional[List[str]] = None) -> None:
     install_stop_signals()
 
 
+#: Exit status when a parameter is refused at start-up (as ik_server's and trajectory_server's).
+EXIT_BAD_PARAMETERS = 2
+
+
+def build_node(name: str, factory: Callable[[], Epos2DriverNode]) -> Optional[Epos2DriverNode]:
+    """The node ``factory()`` builds, or ``None`` when it refuses a parameter.
+
+    A :class:`~hybrid_description.errors.ParameterError` becomes one line on stderr,
+    ``<name>: error: ...``, naming each refused parameter.
+    """
+    try:
+        return factory()
+    except ParameterError as exc:
+        print(f"{name}: error: {exc.summary}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return None
+
+
 def main(args: Optional[List[str]] = None) -> int:
-    """Entry point of the ``epos2_driver`` executable; returns the exit status."""
+    """Entry point of the ``epos2_driver`` executable.
+
+    Returns:
+        The exit status: 0; 1 when a callback raised; :data:`EXIT_BAD_PARAMETERS` when a
+        parameter was refused (one line on stderr names it).
+    """
     init(args)
-    return spin(Epos2DriverNode())
+    node = build_node("epos2_driver", lambda: Epos2DriverNode(argv=args))
+    return EXIT_BAD_PARAMETERS if node is None else spin(node)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,18 +28,22 @@ from __future__ import annotations
 import sys
 from typing import Any, List, Optional, Tuple
 
+import rclpy
 from rclpy.parameter import Parameter
 
-from epos2_driver.driver_node import Epos2DriverNode, init, spin
+from epos2_driver.driver_node import EXIT_BAD_PARAMETERS, Epos2DriverNode, build_node, init, spin
 from epos2_driver.errors import ConfigError
 from epos2_driver.protocol.emcy_codes import ErrorRegisterBit, describe_emcy
 from epos2_driver.units import axis_scalings
+from hybrid_description import ParameterError
 from hybrid_interfaces.srv import InjectEmcy  # type: ignore[import-untyped]
 
 from .sim_bus import SIM_INTERFACE
 from .sim_group import SimulatedDrives
 from .sim_main import home_positions
 
+#: The executable's name, the prefix of its error lines.
+NAME = "epos2_driver_sim"
 #: The fault injection service, on the driver node (simulator only).
 INJECT_EMCY_SERVICE = "~/sim/inject_emcy"
 
@@ -78,23 +82,37 @@ def main(args: Optional[List[str]] = None) -> int:
         args: Command line arguments, ROS arguments included (default ``sys.argv``).
 
     Returns:
-        The exit status (0; 1 when a callback raised).
+        The exit status: 0; 1 when a callback raised; 2 when a parameter was refused (one
+        line on stderr names it).
     """
     init(args)
-    node = Epos2DriverNode(
-        parameter_defaults={"home_position": home_positions()},
-        parameter_overrides=[
-            Parameter("can_interface", Parameter.Type.STRING, SIM_INTERFACE),
-            # the simulated axes are referenced as part of ~/init and autostart
-            Parameter("home_on_init", Parameter.Type.BOOL, True),
-        ],
+    node = build_node(
+        NAME,
+        lambda: Epos2DriverNode(
+            parameter_defaults={"home_position": home_positions()},
+            parameter_overrides=[
+                Parameter("can_interface", Parameter.Type.STRING, SIM_INTERFACE),
+                # the simulated axes are referenced as part of ~/init and autostart
+                Parameter("home_on_init", Parameter.Type.BOOL, True),
+            ],
+            argv=args,
+        ),
     )
+    if node is None:
+        return EXIT_BAD_PARAMETERS
     channel = node.get_parameter("can_channel").value
     # the drives the driver will look for: its joints, node ids, scaling and limits
-    description = node.description()
-    node_ids = [int(v) for v in node.get_parameter("node_ids").value]
-    if len(node_ids) != len(description.joint_names):
-        node.build_config()  # raises the driver's own error, naming node_ids
+    try:
+        description = node.description()
+        node_ids = [int(v) for v in node.get_parameter("node_ids").value]
+        if len(node_ids) != len(description.joint_names):
+            node.build_config()  # raises the driver's own error, naming node_ids
+    except (ParameterError, ConfigError) as exc:  # no drives to simulate: say why, exit 2
+        text = exc.summary if isinstance(exc, ParameterError) else " ".join(str(exc).split())
+        print(f"{NAME}: error: {text}", file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return EXIT_BAD_PARAMETERS
     try:
         node.build_config()
     except ConfigError as exc:  # e.g. a bad homing_method: configure fails and says so

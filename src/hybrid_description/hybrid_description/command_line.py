@@ -4,8 +4,10 @@ Why a node needs this: rcl keeps one field per type for every parameter value it
 (rcl_yaml_param_parser's ``rcl_variant_t``), and a later assignment of another type does not
 clear the earlier field. rclpy then reads the first field set in the order bool, integer,
 double, string, arrays. So ``--params-file robot.yaml -p geometry.d_b:=abc`` leaves the file's
-double in place and the string is dropped without a word. :func:`wrong_type_assignments`
-finds such assignments so that the node can refuse them.
+double in place and the string is dropped without a word; so is a value of another type in a
+second ``--params-file`` (e.g. bringup's generated overrides). :func:`wrong_type_assignments`
+finds such values, on the command line and in its parameter files, so that the node can
+refuse them.
 
 The rules followed are those of the ROS 2 design article *ROS Command Line Arguments*:
 ROS arguments stand between ``--ros-args`` and ``--`` (or the end), ``-p``/``--param`` takes
@@ -18,12 +20,14 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Iterable, List, Optional, Sequence
+from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 from .parameters import ParameterSpec
 
 __all__ = [
     "ParameterAssignment",
+    "FileValue",
+    "file_values",
     "parameter_assignments",
     "value_kind",
     "wrong_type_assignments",
@@ -83,6 +87,109 @@ def parameter_assignments(argv: Sequence[str]) -> List[ParameterAssignment]:
                 node, _, name = target.rpartition(":")
                 out.append(ParameterAssignment(node or None, name, value))
         n += 1
+    return out
+
+
+@dataclass(frozen=True)
+class FileValue:
+    """One parameter value of a ``--params-file`` of a command line.
+
+    Attributes:
+        path: the file.
+        node: the node key it stands under, as an absolute name (``/**``, ``/ik_server``,
+            ``/robot1/*``), wildcards as rcl reads them.
+        name: the parameter name (nested keys joined with ``.``).
+        kind: the type rcl gives the value (:func:`value_kind`'s words), None if undecided.
+        text: the value as written (a scalar's text, a sequence's items joined).
+    """
+
+    path: str
+    node: str
+    name: str
+    kind: Optional[str]
+    text: str
+
+    def applies_to(self, fully_qualified_name: str) -> bool:
+        """True if the node key matches the node, as rcl matches a parameter file's keys.
+
+        ``/**`` stands for any namespace depth (none too), ``*`` for part of one name.
+        """
+        pattern = ""
+        for part in self.node.strip("/").split("/"):
+            if part == "**":
+                pattern += "(/[^/]+)*"
+            else:
+                pattern += "/" + "[^/]*".join(re.escape(p) for p in part.split("*"))
+        return re.fullmatch(pattern, fully_qualified_name) is not None
+
+
+def _ros_args_values(argv: Sequence[str], flag: str) -> List[str]:
+    """The argument after each ``flag`` inside the ``--ros-args`` sections of ``argv``."""
+    out: List[str] = []
+    inside = False
+    args = list(argv)
+    for n, arg in enumerate(args):
+        if arg == "--ros-args":
+            inside = True
+        elif inside and arg == "--":
+            inside = False
+        elif inside and arg == flag and n + 1 < len(args):
+            out.append(args[n + 1])
+    return out
+
+
+def _node_kind(node: Any) -> Tuple[Optional[str], str]:
+    """The rcl type and the text of a YAML value node."""
+    import yaml
+
+    if isinstance(node, yaml.ScalarNode):
+        return _scalar_kind(str(node.value), node.style in ("'", '"')), str(node.value)
+    if isinstance(node, yaml.SequenceNode):
+        items = [item for item in node.value if isinstance(item, yaml.ScalarNode)]
+        kinds = {_scalar_kind(str(i.value), i.style in ("'", '"')) for i in items}
+        text = "[" + ", ".join(str(i.value) for i in items) + "]"
+        if len(items) != len(node.value) or len(kinds) != 1:
+            return None, text
+        return f"{kinds.pop()}[]", text
+    return None, ""
+
+
+def file_values(argv: Sequence[str]) -> List[FileValue]:
+    """Every parameter value of the ``--params-file`` files of ``argv``'s ``--ros-args``.
+
+    Files that cannot be read or parsed are skipped (rcl refuses them itself).
+    """
+    import yaml
+
+    out: List[FileValue] = []
+    for path in _ros_args_values(argv, "--params-file"):
+        try:
+            with open(path, encoding="utf-8") as handle:
+                root = yaml.compose(handle)
+        except (OSError, yaml.YAMLError):
+            continue
+        if not isinstance(root, yaml.MappingNode):
+            continue
+
+        def params(mapping: Any, prefix: str, node: str) -> None:
+            for key, value in mapping.value:
+                name = f"{prefix}{key.value}"
+                if isinstance(value, yaml.MappingNode):
+                    params(value, name + ".", node)
+                else:
+                    kind, text = _node_kind(value)
+                    out.append(FileValue(path, node, name, kind, text))  # noqa: B023
+
+        def nodes(mapping: Any, namespace: str) -> None:
+            for key, value in mapping.value:
+                if not isinstance(value, yaml.MappingNode):
+                    continue
+                if key.value == "ros__parameters":
+                    params(value, "", namespace or "/")
+                else:
+                    nodes(value, f"{namespace}/{str(key.value).strip('/')}")
+
+        nodes(root, "")
     return out
 
 
@@ -151,32 +258,47 @@ def wrong_type_assignments(
     specs: Iterable[ParameterSpec],
     fully_qualified_name: str,
 ) -> List[str]:
-    """One problem line per command-line assignment whose type does not fit its spec.
+    """One problem line per value of the command line whose type does not fit its spec.
+
+    Both the ``-p`` assignments and the values of the ``--params-file`` files are checked (a
+    file's value of another type than an earlier file's for the same key is dropped by rcl
+    without a word, see the module docstring).
 
     Args:
         argv: the command line (with its ``--ros-args`` sections).
         specs: the parameters the node declares.
         fully_qualified_name: the node's namespace and name (``/robot1/ik_server``), for
-            ``node:name:=value`` assignments.
+            ``node:name:=value`` assignments and the files' node keys.
 
     Returns:
-        Lines like ``geometry.d_b: -p value 'abc' is a string, expected a double``; empty when
-        every assignment to these parameters has the declared type.
+        Lines like ``geometry.d_b: -p value 'abc' is a string, expected a double`` or
+        ``geometry.d_b = 'abc' is a string, expected a double (in f.yaml)``; empty when every
+        value given for these parameters has the declared type.
     """
     by_name = {spec.name: spec for spec in specs}
     problems: List[str] = []
+
+    def mismatch(spec: ParameterSpec, kind: Optional[str]) -> str:
+        if kind is None or kind == spec.kind:
+            return ""
+        hint = ""
+        if spec.element_kind == "double" and kind in ("integer", "integer[]"):
+            hint = " (write it with a decimal point, e.g. 1.0)"
+        return f"is {_article(kind)}, expected {_article(spec.kind)}{hint}"
+
+    for value in file_values(argv):
+        spec = by_name.get(value.name)
+        if spec is None or not value.applies_to(fully_qualified_name):
+            continue
+        wrong = mismatch(spec, value.kind)
+        if wrong:
+            shown = repr(value.text) if value.kind == "string" else value.text
+            problems.append(f"{value.name} = {shown} {wrong} (in {value.path})")
     for a in parameter_assignments(argv):
         spec = by_name.get(a.name)
         if spec is None or not a.applies_to(fully_qualified_name):
             continue
-        kind = value_kind(a.value)
-        if kind is None or kind == spec.kind:
-            continue
-        hint = ""
-        if spec.element_kind == "double" and kind in ("integer", "integer[]"):
-            hint = " (write it with a decimal point, e.g. 1.0)"
-        problems.append(
-            f"{a.name}: -p value {a.value!r} is {_article(kind)}, "
-            f"expected {_article(spec.kind)}{hint}"
-        )
+        wrong = mismatch(spec, value_kind(a.value))
+        if wrong:
+            problems.append(f"{a.name}: -p value {a.value!r} {wrong}")
     return problems

@@ -142,7 +142,7 @@ def declare_checked_parameters(
     for line in wrong_type_assignments(
         sys.argv if argv is None else argv, specs, node.get_fully_qualified_name()
     ):
-        problems.setdefault(line.split(":", 1)[0], line)
+        problems.setdefault(re.split(r"[:= ]", line, maxsplit=1)[0], line)  # by the key
     values: Dict[str, Any] = {}
     for spec, default in entries:
         try:
