@@ -119,7 +119,7 @@ def test_known_points_inside_and_outside(robot):
     assert robot.reachable(E, point="tool0")[0]
     far = np.array([[0.0, 0.0, 1.5], [0.0, 0.0, -0.3], [0.6, 0.0, 0.4], [np.nan, 0.0, 0.4]])
     assert not np.any(robot.reachable(far, point="S"))
-    # The home S is above the lowest h: 9 cm lower still inside, 25 cm lower not.
+    # The home S is above the lowest h: 2 cm lower still inside, 25 cm lower not.
     assert robot.reachable(S - [0.0, 0.0, 0.02], point="S")[0]
     assert not robot.reachable(S - [0.0, 0.0, 0.25], point="S")[0]
 

@@ -801,7 +801,9 @@ def sample_workspace(
     if not np.all(np.isfinite(col_lo)):
         raise EmptyWorkspaceError(f"no (alpha, beta) column of {spec} is inside at {r} m")
     origin, shape = _lattice(col_lo - 2 * r, col_hi + 2 * r, r)
-    acc = np.zeros(int(np.prod(shape)))
+    # float32: the occupancy needs far less than float32's 7 digits, and the lattice is
+    # the one array that grows as (extent / resolution)^3.
+    acc = np.zeros(int(np.prod(shape)), dtype=np.float32)
     rng = np.random.default_rng(seed)
     keep_p = min(1.0, _PLATFORM_SAMPLES / max(1.0, box.inside_fraction * na * nb * nh))
     kept: List[np.ndarray] = []
@@ -902,9 +904,10 @@ def sample_workspace(
     if n_samples == 0:
         raise EmptyWorkspaceError(f"no sample of {spec} is inside at resolution {r} m")
     acc /= r**3
-    occupancy = _tent_filter(acc.reshape(shape))
+    occupancy = _tent_filter(acc.reshape(shape))  # in place: no second lattice
     del acc
-    grid = VoxelGrid(origin, r, np.clip(occupancy, 0.0, 1.0), 0.5, "occupancy")
+    np.clip(occupancy, 0.0, 1.0, out=occupancy)
+    grid = VoxelGrid(origin, r, occupancy, 0.5, "occupancy")
     mesh = boundary_mesh(grid)
     notes = [
         f"fine pass: {na} x {nb} columns of (alpha, beta), steps {steps[0]:.3g} rad and "
@@ -1158,24 +1161,39 @@ def _deposit(
             "an inside sample fell outside the Cartesian lattice of the inside columns; "
             "please report this with the robot description"
         )
-    acc[lo : hi + 1] += np.bincount(flat - lo, weights=w)
+    # Sum per distinct node (a chunk's nodes, not the lattice range it spans: that range may
+    # be most of the lattice, and a float64 array of it would be the peak).
+    nodes, which = np.unique(flat, return_inverse=True)
+    acc[nodes] += np.bincount(which, weights=w).astype(acc.dtype)
 
 
 def _tent_filter(values: np.ndarray) -> np.ndarray:
     """(1/4, 1/2, 1/4) along each axis: the nearest-node deposit made a smooth occupancy.
 
     Symmetric, so a flat boundary's 0.5 level stays where it is; corners round off within
-    about one step.
+    about one step. In place on a float32 array (a float32 copy otherwise), one x slab at a
+    time, so the extra memory is a few slabs, not a second lattice.
     """
     out = np.asarray(values, dtype=np.float32)
-    for axis in range(3):
-        src = out
-        out = 0.5 * src
-        lo = [slice(None)] * 3
-        hi = [slice(None)] * 3
-        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
-        out[tuple(hi)] += 0.25 * src[tuple(lo)]
-        out[tuple(lo)] += 0.25 * src[tuple(hi)]
+    nx = out.shape[0]
+    prev = out[0].copy()  # the unfiltered slab before the current one (edge: none)
+    for i in range(nx):
+        cur = out[i].copy()
+        slab = out[i]
+        slab *= 0.5
+        if i > 0:
+            slab += 0.25 * prev
+        if i + 1 < nx:
+            slab += 0.25 * out[i + 1]
+        prev = cur
+        for axis in range(2):  # y and z within the slab
+            src = slab.copy()
+            slab *= 0.5
+            lo = [slice(None)] * 2
+            hi = [slice(None)] * 2
+            lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+            slab[tuple(hi)] += 0.25 * src[tuple(lo)]
+            slab[tuple(lo)] += 0.25 * src[tuple(hi)]
     return out
 
 

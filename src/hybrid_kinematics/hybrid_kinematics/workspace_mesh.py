@@ -110,8 +110,9 @@ def boundary_mesh(grid: VoxelGrid) -> Mesh:
     from skimage.measure import marching_cubes  # imported here: scikit-image loads slowly
 
     outside = float(min(np.min(grid.values), grid.level) - 1.0)
-    values = grid.values.astype(np.float32)
+    values = np.asarray(grid.values, dtype=np.float32)  # no copy of a float32 lattice
     padded = np.pad(values, 1, constant_values=outside)
+    del values
     verts, faces, _, _ = marching_cubes(
         padded, level=grid.level, spacing=(grid.step, grid.step, grid.step)
     )
