@@ -22,7 +22,13 @@ from hybrid_kinematics.workspace import (
     sample_workspace,
     spec_for,
 )
-from hybrid_kinematics.workspace_limits import CONSTRAINT_SETS, constraint_set, min_margin
+from hybrid_kinematics.workspace_limits import (
+    BOX_ALPHA,
+    BOX_BETA,
+    CONSTRAINT_SETS,
+    constraint_set,
+    min_margin,
+)
 from hybrid_kinematics.workspace_mesh import enclosed_volume
 
 #: Test resolution of the S set (m).
@@ -244,3 +250,51 @@ def test_bad_arguments(robot):
         sample_workspace(robot, WorkspaceSpec(), 0.0)
     with pytest.raises(EmptyWorkspaceError, match="tool_roll"):
         robot.reachable([0.0, 0.0, 0.5], point="tool0", tool_roll=4.0)
+
+
+@pytest.mark.parametrize("point", ["S", "P"])
+def test_box_bounds_are_applied_at_their_values(robot, point):
+    # The box of Fig. 6b: alpha in [pi/3, 2 pi/3] = [1.0472, 2.0944] rad, beta in
+    # [-pi/6, pi/6] = [-0.5236, 0.5236] rad, on the univocal (alpha, beta) of the
+    # conventions (alpha about j_b, beta about i). Poses 1e-4 rad inside and outside each
+    # bound (a margin of 3e-5 m at L = 0.3 m, far above the 1e-12 slack), at the h where the
+    # strokes+passive margin is largest, mapped to the point and classified by the exact
+    # membership test.
+    assert BOX_ALPHA == pytest.approx((1.0472, 2.0944), abs=5e-5)
+    assert BOX_BETA == pytest.approx((-0.5236, 0.5236), abs=5e-5)
+    eps = 1e-4
+    cases = []  # (alpha, beta, inside the box); alpha None: the best alpha for that beta
+    for bound, inward in ((BOX_ALPHA[0], 1.0), (BOX_ALPHA[1], -1.0)):
+        cases += [(bound + inward * eps, 0.0, True), (bound - inward * eps, 0.0, False)]
+    for bound, inward in ((BOX_BETA[0], 1.0), (BOX_BETA[1], -1.0)):
+        cases += [(None, bound + inward * eps, True), (None, bound - inward * eps, False)]
+    wide = _PointModel(robot, WorkspaceSpec(point, "strokes+passive"))
+    box_spec = WorkspaceSpec(point, "strokes+passive+box")
+    hs = np.arange(0.15, 0.45, 0.0005)
+    pts, expected, alphas = [], [], []
+    for alpha, beta, in_box in cases:
+        a_try = np.linspace(1.2, 1.9, 71) if alpha is None else np.array([alpha])
+        A, H = np.meshgrid(a_try, hs, indexing="ij")
+        m = wide.sample_margin(A.ravel(), np.full(A.size, beta), H.ravel())
+        best = int(np.argmax(m))
+        a, h = float(A.ravel()[best]), float(H.ravel()[best])
+        if abs(a - BOX_ALPHA[0]) > 2 * eps:
+            # Clearly inside the set without the box, so that only the box decides.
+            assert m.max() > 1e-3, (a, beta)
+        else:
+            # pi/3 is also legs A and C's gamma_x = alpha - pi/2 >= -30 deg: that margin,
+            # rho sin(gamma_x - lo) with rho the leg's length in its plane, is about
+            # +-eps rho there, the others larger.
+            assert 0.0 < (1.0 if in_box else -1.0) * m.max() < eps, (a, beta)
+        X, _ = wide.points(np.array([a]), np.array([beta]), np.array([h]))
+        pts.append(X[0])
+        expected.append(in_box)
+        alphas.append(a)
+    pts = np.array(pts)
+    assert np.array_equal(reachable(robot, pts, box_spec), expected)
+    assert np.array_equal(
+        robot.reachable(pts, point=point, constraints=box_spec.constraints), expected
+    )
+    # Without the box the poses past 2 pi/3 and past +-pi/6 are inside.
+    without = reachable(robot, pts, WorkspaceSpec(point, "strokes+passive"))
+    assert np.array_equal(without, [a > BOX_ALPHA[0] for a in alphas])
