@@ -86,6 +86,7 @@ __all__ = [
     "sample_workspace",
     "grid_workspace",
     "compare",
+    "lattice_nodes",
     "reachable",
     "constraint_margins",
     "point_jacobian_det",
@@ -506,9 +507,10 @@ class WorkspaceResult:
         resolution_m: the Cartesian lattice step, m.
         volume_l: the volume, litres (method 1: Jacobian-weighted samples; method 2: inside
             nodes times step^3).
-        volume_coarse_l: the same estimator on every other sample or node (twice the step);
-            ``volume_error_l`` is the difference, an error estimate of the coarser figure and
-            so an upper estimate of this one's.
+        volume_coarse_l: the same estimator at twice the step (method 1: the column sum on
+            columns twice as wide in alpha and in beta; method 2: every other node);
+            ``volume_error_l`` is the difference, an estimate of the error (of the coarser
+            figure, so usually larger than this one's), not a bound.
         mesh_volume_l: the volume enclosed by the boundary mesh, litres.
         extents_m: (3, 2) [min, max] of x, y, z over the set, m.
         alpha_range: (min, max) of alpha over the set, rad.
@@ -807,7 +809,7 @@ def sample_workspace(
     rng = np.random.default_rng(seed)
     keep_p = min(1.0, _PLATFORM_SAMPLES / max(1.0, box.inside_fraction * na * nb * nh))
     kept: List[np.ndarray] = []
-    volume = volume_even = 0.0
+    volume = duplicate_volume = 0.0
     n_samples = n_columns = duplicates = outside_univocal = 0
     occ_a = np.zeros(na, dtype=bool)
     occ_b = np.zeros(nb, dtype=bool)
@@ -821,11 +823,8 @@ def sample_workspace(
         # Columns on the boundary of the (alpha, beta) projection: k x k sub-columns.
         bcols = np.flatnonzero(boundary[ia, ib])
         if bcols.size:
-            fine, coarse = _refined_integrals(
-                model, alpha_c[bcols], beta_c[bcols], steps[:2], _REFINE
-            )
+            fine, _ = _refined_integrals(model, alpha_c[bcols], beta_c[bcols], steps[:2], _REFINE)
             volume += column_area * float(fine.sum())
-            volume_even += column_area * float(coarse.sum())
         lower, upper, ex_lo, ex_hi = model.h_intervals(alpha_c, beta_c)
         lower, upper = _feasible_ends(
             np.maximum(lower, h0), np.minimum(upper, h0 + nh * dh), ex_lo, ex_hi
@@ -841,7 +840,6 @@ def sample_workspace(
             )
             inner = ~boundary[ia[cols], ib[cols]]
             volume += column_area * float(integral[inner].sum())
-            volume_even += column_area * float(integral[inner].sum())
             lo_col, hi_col = lower[cols], upper[cols]
             k_lo = np.floor((lo_col - h0) / dh).astype(np.int64)
             k_hi = np.minimum(np.floor((hi_col - h0) / dh).astype(np.int64), nh - 1)
@@ -883,8 +881,7 @@ def sample_workspace(
                 keep = _first_preimage(model, alpha_c[col], beta_c[col], h, X)
                 if not np.all(keep):
                     duplicates += int(np.count_nonzero(~keep))
-                    volume -= float(w[~keep].sum())
-                    volume_even -= float(w[~keep].sum())
+                    duplicate_volume += float(w[~keep].sum())
                     local, col, cover, h, X, w = (v[keep] for v in (local, col, cover, h, X, w))
             n_samples += int(col.size)
             occ_a[ia[cols]] = True
@@ -903,6 +900,20 @@ def sample_workspace(
             progress(stop, na)
     if n_samples == 0:
         raise EmptyWorkspaceError(f"no sample of {spec} is inside at resolution {r} m")
+    volume -= duplicate_volume
+    # The error estimate: the whole column sum again on columns twice as wide in alpha and in
+    # beta (its own projection boundary and sub-columns); P's duplicates as found above.
+    volume_even = (
+        _column_volume(
+            model,
+            box.lo[:2],
+            box.hi[:2],
+            (max(2, na // 2), max(2, nb // 2)),
+            (h0, h0 + nh * dh),
+            chunk_samples,
+        )
+        - duplicate_volume
+    )
     acc /= r**3
     occupancy = _tent_filter(acc.reshape(shape))  # in place: no second lattice
     del acc
@@ -1099,6 +1110,51 @@ def _projection_boundary(
             if da or db:
                 out |= padded[1 + da : 1 + da + na, 1 + db : 1 + db + nb] != nonempty
     return out, lo_x, hi_x
+
+
+def _column_volume(
+    model: _PointModel,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    counts: Tuple[int, int],
+    h_box: Tuple[float, float],
+    chunk_samples: int,
+) -> float:
+    """Step 3 of method 1 alone on an na x nb grid of (alpha, beta) columns over [lo, hi], m^3.
+
+    The exact h integral of |det| of each column, the midpoint rule over the columns, and
+    ``_REFINE`` x ``_REFINE`` sub-columns on the boundary of the projection, as
+    :func:`sample_workspace` does; no samples, no deposit, no removal of P's duplicates.
+    """
+    na, nb = counts
+    alphas = _centres(float(lo[0]), float(hi[0]), na)
+    betas = _centres(float(lo[1]), float(hi[1]), nb)
+    steps = np.array([(hi[0] - lo[0]) / na, (hi[1] - lo[1]) / nb])
+    area = float(steps[0] * steps[1])
+    per = max(1, chunk_samples // (nb * _REFINE))
+    boundary, _, _ = _projection_boundary(model, alphas, betas, h_box, per)
+    total = 0.0
+    for start in range(0, na, per):
+        stop = min(na, start + per)
+        ia = np.repeat(np.arange(start, stop), nb)
+        ib = np.tile(np.arange(nb), stop - start)
+        a, b = alphas[ia], betas[ib]
+        edge = boundary[ia, ib]
+        if np.any(edge):
+            fine, _ = _refined_integrals(model, a[edge], b[edge], steps, _REFINE)
+            total += area * float(fine.sum())
+        a, b = a[~edge], b[~edge]
+        lower, upper, ex_lo, ex_hi = model.h_intervals(a, b)
+        lower, upper = _feasible_ends(
+            np.maximum(lower, h_box[0]), np.minimum(upper, h_box[1]), ex_lo, ex_hi
+        )
+        cols = np.flatnonzero(upper > lower)
+        if cols.size:
+            integral = model.column_terms(
+                a[cols], b[cols], (lower[cols], upper[cols], ex_lo[:, cols], ex_hi[:, cols])
+            )[3]
+            total += area * float(integral.sum())
+    return total
 
 
 def _refined_integrals(
@@ -1318,7 +1374,8 @@ def grid_workspace(
         raise EmptyWorkspaceError(f"no node of {spec} is inside at resolution {r} m")
     # Every other node along each axis, on the global lattice (even global indices).
     start = [int(round(origin[n] / r)) % 2 for n in range(3)]
-    even = inside[start[0] :: 2, start[1] :: 2, start[2] :: 2]
+    n_even = int(np.count_nonzero(inside[start[0] :: 2, start[1] :: 2, start[2] :: 2]))
+    del inside
     grid = VoxelGrid(origin, r, values, 0.0, "margin")
     mesh = boundary_mesh(grid)
     plat = np.concatenate(platforms.kept) if platforms.kept else np.empty((0, 3))
@@ -1329,7 +1386,7 @@ def grid_workspace(
         method="grid",
         resolution_m=r,
         volume_l=1e3 * n_inside * r**3,
-        volume_coarse_l=1e3 * int(np.count_nonzero(even)) * (2 * r) ** 3,
+        volume_coarse_l=1e3 * n_even * (2 * r) ** 3,
         mesh_volume_l=1e3 * enclosed_volume(mesh),
         extents_m=extents,
         alpha_range=ranges[0],
@@ -1344,6 +1401,23 @@ def grid_workspace(
         platform_samples=plat,
         notes=[f"lattice: {shape[0]} x {shape[1]} x {shape[2]} nodes"],
     )
+
+
+def lattice_nodes(robot: Any, spec: WorkspaceSpec, resolution: float) -> int:
+    """Nodes of a Cartesian lattice over the set at this step: what a result's voxels hold.
+
+    From method 2's coarse and medium passes (about 370,000 inverse kinematics, a second or
+    less), so before the fine pass of either method: their lattices cover the same box (method
+    1's is at most this one). The memory of a run grows with it.
+
+    Raises:
+        ValueError: a resolution outside [0.1 mm, 10 cm].
+        EmptyWorkspaceError: the set is empty.
+    """
+    r = _check_resolution(resolution)
+    lo, hi = _cartesian_box(_PointModel(robot, spec), 250_000)
+    _, shape = _lattice(lo - 2 * r, hi + 2 * r, r)
+    return int(np.prod(shape))
 
 
 # ---------------------------------------------------------------------------- membership
