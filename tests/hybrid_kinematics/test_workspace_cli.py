@@ -127,3 +127,69 @@ def test_cli_empty_set_exits_1(tmp_path):
     res = run("--point", "tool0", "--tool-roll", "3.5", "--output", str(tmp_path), "--no-cache")
     assert res.returncode == 1
     assert "tool_roll 3.5000 rad is outside its limits" in res.stderr
+
+
+@pytest.mark.parametrize("option", ["--output", "--cache-dir"])
+def test_cli_bad_directories_are_named_before_computing(option, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    dirs = {"--output": str(tmp_path / "out"), "--cache-dir": str(tmp_path / "cache")}
+    dirs[option] = str(afile)
+    # At 0.5 mm a computation would take minutes: the answer must come before it.
+    res = run(
+        "--resolution",
+        "0.0005",
+        "--output",
+        dirs["--output"],
+        "--cache-dir",
+        dirs["--cache-dir"],
+        timeout=30,
+    )
+    assert res.returncode == 2
+    assert (
+        res.stderr.strip()
+        == f"hybrid_workspace: error: {option} {afile}: exists and is not a directory"
+    )
+    nested = run("--output", str(afile / "sub"), "--no-cache", timeout=30)
+    assert nested.returncode == 2
+    assert "--output" in nested.stderr and "cannot create the directory" in nested.stderr
+
+
+def test_cli_refuses_a_run_over_the_memory_budget(tmp_path):
+    res = run(
+        "--resolution",
+        "0.002",
+        "--max-memory",
+        "200M",
+        "--output",
+        str(tmp_path),
+        "--no-cache",
+        timeout=60,
+    )
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert lines[0].startswith("hybrid_workspace: error: --resolution 0.002 m needs about ")
+    assert "GiB (estimate), more than --max-memory 0.20 GiB" in lines[0]
+    assert not (tmp_path / "workspace.json").exists()
+    # The default budget (2 GiB) refuses the finest resolution the option takes.
+    fine = run("--resolution", "0.0005", "--output", str(tmp_path), "--no-cache", timeout=60)
+    assert fine.returncode == 2 and "more than --max-memory 2.00 GiB" in fine.stderr
+    bad = run("--max-memory", "lots", "--output", str(tmp_path), timeout=30)
+    assert bad.returncode == 2 and "not a size" in bad.stderr
+
+
+def test_memory_estimate_covers_the_measured_peaks():
+    # Resident peaks measured with figures on (docs/workspace.md, Memory): S strokes+passive,
+    # method 1 at 2, 1.5 and 1 mm, method 2 at 2 mm; the lattice nodes of lattice_nodes().
+    from hybrid_kinematics.workspace_cli import estimate_memory
+
+    measured = [
+        (8_276_760, ["sampling"], 267e6),
+        (19_077_394, ["sampling"], 321e6),
+        (63_115_595, ["sampling"], 822e6),
+        (8_276_760, ["grid"], 271e6),
+        (19_077_394, ["grid"], 371e6),
+    ]
+    for nodes, methods, peak in measured:
+        assert peak < estimate_memory(nodes, methods) < 1.6 * peak + 100e6

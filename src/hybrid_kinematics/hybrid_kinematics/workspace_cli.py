@@ -49,15 +49,32 @@ from .workspace import (
     WorkspaceSpec,
     compare,
     grid_workspace,
+    lattice_nodes,
     sample_workspace,
 )
 from .workspace_limits import CONSTRAINT_SETS, DEFAULT_CONSTRAINTS
 from .workspace_mesh import Mesh, VoxelGrid, write_mesh
 
-__all__ = ["main", "robot_hash", "cache_key", "save_result", "load_result", "CACHE_VERSION"]
+__all__ = [
+    "main",
+    "robot_hash",
+    "cache_key",
+    "save_result",
+    "load_result",
+    "estimate_memory",
+    "CACHE_VERSION",
+]
 
 #: Bump when a change of the code changes cached results.
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+#: Default --max-memory, bytes.
+DEFAULT_MAX_MEMORY = 2 * 1024**3
+#: The memory model of :func:`estimate_memory` (bytes; fitted with margin to resident peaks
+#: measured with figures on, docs/workspace.md "Memory"): the interpreter, libraries,
+#: working chunks and figures ...
+MEMORY_BASE = 250 * 1024**2
+#: ... plus this much per node of the lattice over the set, per method.
+MEMORY_PER_NODE = {"sampling": 12.0, "grid": 12.0}
 METHODS = ("sampling", "grid", "both")
 
 
@@ -151,7 +168,7 @@ def load_result(path: Path) -> WorkspaceResult:
             grid=VoxelGrid(
                 np.array(z["origin"]),
                 float(g["step"]),
-                np.array(z["values"]),
+                z["values"],  # a fresh array already: no second copy of the lattice
                 g["level"],
                 g["kind"],
             ),
@@ -178,6 +195,38 @@ def _resolution(text: str) -> float:
             f"{DEFAULT_RESOLUTION} m)"
         )
     return value
+
+
+_UNITS = {"": 1, "K": 1024, "M": 1024**2, "G": 1024**3, "T": 1024**4}
+
+
+def _memory(text: str) -> int:
+    """The --max-memory argument: bytes, with an optional K, M, G or T (binary: KiB ...)."""
+    t = text.strip().upper().removesuffix("B").removesuffix("I")
+    unit = t[-1] if t and t[-1] in "KMGT" else ""
+    try:
+        value = float(t[: len(t) - len(unit)]) * _UNITS[unit]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"not a size: {text!r} (e.g. 2G, 1500M, 3.5GiB or bytes)"
+        ) from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive size, got {text}")
+    return int(value)
+
+
+def _gib(n_bytes: float) -> str:
+    return f"{n_bytes / 1024**3:.2f} GiB"
+
+
+def estimate_memory(nodes: int, methods: List[str]) -> int:
+    """Estimated resident peak of a run, bytes: MEMORY_BASE + MEMORY_PER_NODE per method.
+
+    Args:
+        nodes: :func:`~hybrid_kinematics.workspace.lattice_nodes` at the run's resolution.
+        methods: the methods of the run (their results are all kept until the end).
+    """
+    return int(MEMORY_BASE + nodes * sum(MEMORY_PER_NODE[m] for m in methods))
 
 
 def _finite(text: str) -> float:
@@ -253,6 +302,14 @@ def _parser() -> argparse.ArgumentParser:
         help="cache directory (default: $XDG_CACHE_HOME/hybrid_workspace)",
     )
     p.add_argument("--no-cache", action="store_true", help="recompute, and store nothing")
+    p.add_argument(
+        "--max-memory",
+        type=_memory,
+        default=DEFAULT_MAX_MEMORY,
+        metavar="SIZE",
+        help="refuse a run whose estimated memory exceeds this, e.g. 4G or 1500M "
+        "(default: 2G); the estimate grows as (1 / resolution)^3",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument(
         "--progress",
@@ -306,6 +363,19 @@ def _compute(
     return result, False, key
 
 
+def _writable_dir(option: str, path: Path) -> Optional[str]:
+    """None when ``path`` is (or was made) a writable directory, else the error message."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        return f"{option} {path}: exists and is not a directory"
+    except OSError as exc:
+        return f"{option} {path}: cannot create the directory ({exc.strerror or exc})"
+    if not os.access(path, os.W_OK | os.X_OK):
+        return f"{option} {path}: the directory is not writable"
+    return None
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """The ``hybrid_workspace`` executable.
 
@@ -320,6 +390,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     if args.point != "tool0" and (args.tool_zyz is not None or args.tool_roll != 0.0):
         parser.error("--tool-zyz and --tool-roll apply to --point tool0 only")
     t0 = time.perf_counter()
+    out_dir: Path = args.output
+    cache_dir = None if args.no_cache else (args.cache_dir or _default_cache_dir())
+    bad = _writable_dir("--output", out_dir)
+    if bad is None and cache_dir is not None:
+        bad = _writable_dir("--cache-dir", cache_dir)
+    if bad is not None:
+        print(f"hybrid_workspace: error: {bad}", file=sys.stderr)
+        return 2
     try:
         robot = load_robot(args.description)
         rotation = None
@@ -327,8 +405,21 @@ def main(argv: Optional[List[str]] = None) -> int:
             R = zyz_to_matrix(*args.tool_zyz)
             rotation = tuple((float(r[0]), float(r[1]), float(r[2])) for r in R)
         spec = WorkspaceSpec(args.point, args.constraints, rotation, args.tool_roll)
-        cache_dir = None if args.no_cache else (args.cache_dir or _default_cache_dir())
         methods = ["sampling", "grid"] if args.method == "both" else [args.method]
+        cached_all = cache_dir is not None and all(
+            (cache_dir / f"{cache_key(robot, spec, m, args.resolution)}.npz").exists()
+            for m in methods
+        )
+        if not cached_all:
+            need = estimate_memory(lattice_nodes(robot, spec, args.resolution), methods)
+            if need > args.max_memory:
+                print(
+                    f"hybrid_workspace: error: --resolution {args.resolution:g} m needs about "
+                    f"{_gib(need)} (estimate), more than --max-memory {_gib(args.max_memory)}: "
+                    "use a coarser --resolution or a larger --max-memory",
+                    file=sys.stderr,
+                )
+                return 2
         results: Dict[str, WorkspaceResult] = {}
         hits: Dict[str, bool] = {}
         keys: Dict[str, str] = {}
@@ -336,8 +427,6 @@ def main(argv: Optional[List[str]] = None) -> int:
             results[m], hits[m], keys[m] = _compute(
                 robot, spec, m, args.resolution, cache_dir, args.progress
             )
-        out_dir: Path = args.output
-        out_dir.mkdir(parents=True, exist_ok=True)
         files: Dict[str, Any] = {}
         for m, res in results.items():
             name = "boundary" if len(results) == 1 else f"boundary_{m}"
@@ -369,9 +458,14 @@ def main(argv: Optional[List[str]] = None) -> int:
         }
         summary["files"] = files
         summary["volume_method"] = (
-            "method 1 (sampling): change of variables, |det d(x,y,z)/d(alpha,beta,h)| summed "
-            "over the inside samples; method 2 (grid): inside nodes x step^3. "
-            "volume_error_l = |volume - the same estimator at twice the step|"
+            "method 1 (sampling): change of variables, |det d(x,y,z)/d(alpha,beta,h)| "
+            "integrated exactly over the inside h of each (alpha, beta) column, the columns "
+            "summed by the midpoint rule with 8 x 8 sub-columns on the boundary of the set's "
+            "(alpha, beta) projection; method 2 (grid): inside nodes x step^3. "
+            "volume_error_l = |volume_l - volume_coarse_l|, volume_coarse_l the same estimator "
+            "at twice the step (method 1: columns twice as wide in alpha and in beta; method 2: "
+            "every other node): an estimate of the error, not a bound (docs/workspace.md, "
+            "Convergence)"
         )
         if len(results) == 2:
             summary["methods"] = {m: r.summary() for m, r in results.items()}
