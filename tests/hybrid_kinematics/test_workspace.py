@@ -1,7 +1,7 @@
 """Reachable workspace: margins, the two methods, their agreement, membership, convergence.
 
-Resolutions are coarse (6-12 mm) so the module takes seconds; docs/workspace.md has the
-figures at the default 2 mm.
+Resolutions are coarse (5-20 mm) so that most tests take seconds; one test runs both methods
+at the default 2 mm (about 20 s); docs/workspace.md has the figures at 2 mm.
 """
 
 import math
@@ -42,7 +42,7 @@ HAUSDORFF_STEPS = 1.5
 #: off: its mesh volume is ~1 % low at 8 mm (0.1 % at 2 mm).
 MESH_VOLUME_TOLERANCE_PERCENT = 2.0
 #: The S volume under strokes+passive from method 1 at 2 mm: 16.4400 l, its twice-the-step
-#: estimate differing by 0.0002 l (method 2 at 2 mm: 16.4394 l).
+#: estimate differing by 0.0025 l (1 mm: 16.4390 l; method 2 at 2 mm: 16.4394 l).
 S_VOLUME_REFERENCE_L = 16.4400
 
 
@@ -214,9 +214,25 @@ def test_reachability_grid_error_bound(robot, s_results):
     fast = grid.contains(pts)
     wrong = fast != exact
     assert 0 < np.count_nonzero(wrong) < 0.2 * len(pts)
-    dist, _ = cKDTree(mesh.vertices).query(pts[wrong])
-    assert dist.max() < grid.error_bound_m + 0.5 * RES
-    # Far from the boundary, no disagreement at all.
+    # Each wrong point is within the bound of the true boundary: its nearest node is within
+    # sqrt(3)/2 step, and that node's exact answer is the other one, so the segment between
+    # them crosses the boundary; the crossing is found by bisection of the exact test to
+    # 1e-7 m (the only margin).
+    p = pts[wrong]
+    node = grid.origin + grid.step * np.rint((p - grid.origin) / grid.step)
+    assert np.all(np.linalg.norm(node - p, axis=1) <= grid.error_bound_m + 1e-12)
+    side = exact[wrong]
+    assert not np.any(reachable(robot, node, spec) == side)
+    lo, hi = np.zeros(len(p)), np.ones(len(p))
+    for _ in range(24):  # 2^-24 of at most 7 mm: < 1e-9 m
+        mid = 0.5 * (lo + hi)
+        same = reachable(robot, p + mid[:, None] * (node - p), spec) == side
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    crossing = np.linalg.norm(hi[:, None] * (node - p), axis=1)
+    assert crossing.max() <= grid.error_bound_m + 1e-7
+    # Far from the boundary, no disagreement at all. Farther than the bound from the 8 mm
+    # mesh's vertices plus half a step: the vertices lie within about half a step of the true
+    # boundary (a filter: a larger margin only keeps fewer points).
     far_pts = pts[cKDTree(mesh.vertices).query(pts)[0] > grid.error_bound_m + 0.5 * RES]
     assert np.array_equal(grid.contains(far_pts), reachable(robot, far_pts, spec))
     # The robot's fast variant builds and keeps one such grid.
@@ -298,3 +314,13 @@ def test_box_bounds_are_applied_at_their_values(robot, point):
     # Without the box the poses past 2 pi/3 and past +-pi/6 are inside.
     without = reachable(robot, pts, WorkspaceSpec(point, "strokes+passive"))
     assert np.array_equal(without, [a > BOX_ALPHA[0] for a in alphas])
+
+
+def test_methods_agree_at_the_default_2_mm(robot):
+    # The stated tolerance at the default step (both methods: about 21 s on the 2-core
+    # machine; measured -0.003 % and 1.7 mm, docs/workspace.md).
+    spec = WorkspaceSpec("S", "strokes+passive")
+    s, g = sample_workspace(robot, spec, 0.002), grid_workspace(robot, spec, 0.002)
+    a = compare(s, g)
+    assert abs(a.volume_difference_percent) < VOLUME_TOLERANCE_PERCENT
+    assert a.distances.hausdorff < HAUSDORFF_STEPS * 0.002
