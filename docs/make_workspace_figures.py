@@ -29,6 +29,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "--out", type=Path, default=Path(__file__).resolve().parent / "figures", help="directory"
     )
     args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
     rows: List[str] = []
     for constraints, short in SETS.items():
         with tempfile.TemporaryDirectory() as tmp:
