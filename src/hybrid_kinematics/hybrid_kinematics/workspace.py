@@ -23,8 +23,9 @@ line X0 + h k. The volume is the change of variables
 V = integral over the inside of |det d(x, y, z)/d(alpha, beta, h)| d alpha d beta d h:
 det is a quadratic in h and is integrated exactly over each column's inside h
 (:func:`point_jacobian_det`, :func:`_column_integrals`); the columns are summed by the midpoint
-rule, those on the boundary of the set's (alpha, beta) projection refined 8 x 8, and the sum
-with 4 x 4 there (twice the step) is the error estimate. When a point has two inside
+rule, those on the boundary of the set's (alpha, beta) projection refined 8 x 8; the same
+column sum on columns twice as wide in alpha and beta gives the error estimate (an estimate,
+not a bound). When a point has two inside
 preimages (possible for P, whose closed-form inverse has four branches of its own), only the
 first is counted. Each column is also sampled in h; the samples deposit their volume weights
 at their nearest Cartesian lattice node, and a (1/4, 1/2, 1/4) filter per axis makes the
