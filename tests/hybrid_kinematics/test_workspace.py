@@ -1,7 +1,7 @@
 """Reachable workspace: margins, the two methods, their agreement, membership, convergence.
 
-Resolutions are coarse (6-12 mm) so the module takes seconds; docs/workspace.md has the
-figures at the default 2 mm.
+Resolutions are coarse (5-20 mm) so that most tests take seconds; one test runs both methods
+at the default 2 mm (about 20 s); docs/workspace.md has the figures at 2 mm.
 """
 
 import math
@@ -22,7 +22,13 @@ from hybrid_kinematics.workspace import (
     sample_workspace,
     spec_for,
 )
-from hybrid_kinematics.workspace_limits import CONSTRAINT_SETS, constraint_set, min_margin
+from hybrid_kinematics.workspace_limits import (
+    BOX_ALPHA,
+    BOX_BETA,
+    CONSTRAINT_SETS,
+    constraint_set,
+    min_margin,
+)
 from hybrid_kinematics.workspace_mesh import enclosed_volume
 
 #: Test resolution of the S set (m).
@@ -36,7 +42,7 @@ HAUSDORFF_STEPS = 1.5
 #: off: its mesh volume is ~1 % low at 8 mm (0.1 % at 2 mm).
 MESH_VOLUME_TOLERANCE_PERCENT = 2.0
 #: The S volume under strokes+passive from method 1 at 2 mm: 16.4400 l, its twice-the-step
-#: estimate differing by 0.0002 l (method 2 at 2 mm: 16.4394 l).
+#: estimate differing by 0.0025 l (1 mm: 16.4390 l; method 2 at 2 mm: 16.4394 l).
 S_VOLUME_REFERENCE_L = 16.4400
 
 
@@ -119,7 +125,7 @@ def test_known_points_inside_and_outside(robot):
     assert robot.reachable(E, point="tool0")[0]
     far = np.array([[0.0, 0.0, 1.5], [0.0, 0.0, -0.3], [0.6, 0.0, 0.4], [np.nan, 0.0, 0.4]])
     assert not np.any(robot.reachable(far, point="S"))
-    # The home S is above the lowest h: 9 cm lower still inside, 25 cm lower not.
+    # The home S is above the lowest h: 2 cm lower still inside, 25 cm lower not.
     assert robot.reachable(S - [0.0, 0.0, 0.02], point="S")[0]
     assert not robot.reachable(S - [0.0, 0.0, 0.25], point="S")[0]
 
@@ -208,9 +214,25 @@ def test_reachability_grid_error_bound(robot, s_results):
     fast = grid.contains(pts)
     wrong = fast != exact
     assert 0 < np.count_nonzero(wrong) < 0.2 * len(pts)
-    dist, _ = cKDTree(mesh.vertices).query(pts[wrong])
-    assert dist.max() < grid.error_bound_m + 0.5 * RES
-    # Far from the boundary, no disagreement at all.
+    # Each wrong point is within the bound of the true boundary: its nearest node is within
+    # sqrt(3)/2 step, and that node's exact answer is the other one, so the segment between
+    # them crosses the boundary; the crossing is found by bisection of the exact test to
+    # 1e-7 m (the only margin).
+    p = pts[wrong]
+    node = grid.origin + grid.step * np.rint((p - grid.origin) / grid.step)
+    assert np.all(np.linalg.norm(node - p, axis=1) <= grid.error_bound_m + 1e-12)
+    side = exact[wrong]
+    assert not np.any(reachable(robot, node, spec) == side)
+    lo, hi = np.zeros(len(p)), np.ones(len(p))
+    for _ in range(24):  # 2^-24 of at most 7 mm: < 1e-9 m
+        mid = 0.5 * (lo + hi)
+        same = reachable(robot, p + mid[:, None] * (node - p), spec) == side
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    crossing = np.linalg.norm(hi[:, None] * (node - p), axis=1)
+    assert crossing.max() <= grid.error_bound_m + 1e-7
+    # Far from the boundary, no disagreement at all. Farther than the bound from the 8 mm
+    # mesh's vertices plus half a step: the vertices lie within about half a step of the true
+    # boundary (a filter: a larger margin only keeps fewer points).
     far_pts = pts[cKDTree(mesh.vertices).query(pts)[0] > grid.error_bound_m + 0.5 * RES]
     assert np.array_equal(grid.contains(far_pts), reachable(robot, far_pts, spec))
     # The robot's fast variant builds and keeps one such grid.
@@ -244,3 +266,61 @@ def test_bad_arguments(robot):
         sample_workspace(robot, WorkspaceSpec(), 0.0)
     with pytest.raises(EmptyWorkspaceError, match="tool_roll"):
         robot.reachable([0.0, 0.0, 0.5], point="tool0", tool_roll=4.0)
+
+
+@pytest.mark.parametrize("point", ["S", "P"])
+def test_box_bounds_are_applied_at_their_values(robot, point):
+    # The box of Fig. 6b: alpha in [pi/3, 2 pi/3] = [1.0472, 2.0944] rad, beta in
+    # [-pi/6, pi/6] = [-0.5236, 0.5236] rad, on the univocal (alpha, beta) of the
+    # conventions (alpha about j_b, beta about i). Poses 1e-4 rad inside and outside each
+    # bound (a margin of 3e-5 m at L = 0.3 m, far above the 1e-12 slack), at the h where the
+    # strokes+passive margin is largest, mapped to the point and classified by the exact
+    # membership test.
+    assert BOX_ALPHA == pytest.approx((1.0472, 2.0944), abs=5e-5)
+    assert BOX_BETA == pytest.approx((-0.5236, 0.5236), abs=5e-5)
+    eps = 1e-4
+    cases = []  # (alpha, beta, inside the box); alpha None: the best alpha for that beta
+    for bound, inward in ((BOX_ALPHA[0], 1.0), (BOX_ALPHA[1], -1.0)):
+        cases += [(bound + inward * eps, 0.0, True), (bound - inward * eps, 0.0, False)]
+    for bound, inward in ((BOX_BETA[0], 1.0), (BOX_BETA[1], -1.0)):
+        cases += [(None, bound + inward * eps, True), (None, bound - inward * eps, False)]
+    wide = _PointModel(robot, WorkspaceSpec(point, "strokes+passive"))
+    box_spec = WorkspaceSpec(point, "strokes+passive+box")
+    hs = np.arange(0.15, 0.45, 0.0005)
+    pts, expected, alphas = [], [], []
+    for alpha, beta, in_box in cases:
+        a_try = np.linspace(1.2, 1.9, 71) if alpha is None else np.array([alpha])
+        A, H = np.meshgrid(a_try, hs, indexing="ij")
+        m = wide.sample_margin(A.ravel(), np.full(A.size, beta), H.ravel())
+        best = int(np.argmax(m))
+        a, h = float(A.ravel()[best]), float(H.ravel()[best])
+        if abs(a - BOX_ALPHA[0]) > 2 * eps:
+            # Clearly inside the set without the box, so that only the box decides.
+            assert m.max() > 1e-3, (a, beta)
+        else:
+            # pi/3 is also legs A and C's gamma_x = alpha - pi/2 >= -30 deg: that margin,
+            # rho sin(gamma_x - lo) with rho the leg's length in its plane, is about
+            # +-eps rho there, the others larger.
+            assert 0.0 < (1.0 if in_box else -1.0) * m.max() < eps, (a, beta)
+        X, _ = wide.points(np.array([a]), np.array([beta]), np.array([h]))
+        pts.append(X[0])
+        expected.append(in_box)
+        alphas.append(a)
+    pts = np.array(pts)
+    assert np.array_equal(reachable(robot, pts, box_spec), expected)
+    assert np.array_equal(
+        robot.reachable(pts, point=point, constraints=box_spec.constraints), expected
+    )
+    # Without the box the poses past 2 pi/3 and past +-pi/6 are inside.
+    without = reachable(robot, pts, WorkspaceSpec(point, "strokes+passive"))
+    assert np.array_equal(without, [a > BOX_ALPHA[0] for a in alphas])
+
+
+def test_methods_agree_at_the_default_2_mm(robot):
+    # The stated tolerance at the default step (both methods: about 21 s on the 2-core
+    # machine; measured -0.003 % and 1.7 mm, docs/workspace.md).
+    spec = WorkspaceSpec("S", "strokes+passive")
+    s, g = sample_workspace(robot, spec, 0.002), grid_workspace(robot, spec, 0.002)
+    a = compare(s, g)
+    assert abs(a.volume_difference_percent) < VOLUME_TOLERANCE_PERCENT
+    assert a.distances.hausdorff < HAUSDORFF_STEPS * 0.002
