@@ -221,3 +221,30 @@ def test_bad_arguments_exit_2_with_one_line(recorded, tmp_path):
             proc.stop()
         out = proc.log_path.read_text()
         assert words in out and "Traceback" not in out, out
+
+
+def test_with_use_sim_time_the_recorder_records_before_any_clock(client, tmp_path):
+    # bag_play --clock starts its /clock only once its topics have subscribers: a recorder on
+    # sim time must find and subscribe to them while no /clock runs yet.
+    pub = client.node.create_publisher(JointState, JS, 10)
+    bag = tmp_path / "simtime"
+    rec = NodeProcess(
+        "hybrid_bringup",
+        "bag_record",
+        ["-o", str(bag), JS, "--ros-args", "-p", "use_sim_time:=true"],
+        log_dir=tmp_path,
+    )
+    try:
+        client.spin_until(lambda: "subscribed to" in rec.output(), 20.0, "subscription", rec)
+        client.spin_until(lambda: pub.get_subscription_count() > 0, 10.0, "match", rec)
+        client.spin(0.3)
+        for i in range(5):
+            pub.publish(JointState(name=["leg_a"], position=[0.3 + 1e-3 * i]))
+            client.spin(PERIOD)
+        client.spin(0.5)
+        rec.proc.send_signal(signal.SIGINT)
+        assert rec.wait(15.0) == 0, rec.output()
+    finally:
+        rec.stop()
+        client.node.destroy_publisher(pub)
+    assert f"closed {bag}: 5 messages on 1 topics" in rec.log_path.read_text()

@@ -19,6 +19,7 @@ import sys
 from typing import Any, Dict, List, Optional, Sequence
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -92,7 +93,11 @@ class BagRecorder(Node):
         self.record_all = record_all
         self._recorded: Dict[str, Any] = {}
         self._failed: Dict[str, str] = {}
-        self.create_timer(DISCOVERY_PERIOD, self.discover)
+        # Steady time: with use_sim_time and no /clock yet (a bag_play --clock still waiting
+        # for its subscribers) a ROS-time timer would never fire and nothing be subscribed.
+        self.create_timer(
+            DISCOVERY_PERIOD, self.discover, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
 
     def discover(self) -> None:
         """Subscribe to every selected topic that has a publisher and no subscription yet."""
