@@ -12,6 +12,7 @@ import yaml
 
 from hybrid_bringup.bringup.config import (
     BringupConfig,
+    check_startable,
     default_record_topics,
     load_config,
     parse_config,
@@ -154,7 +155,15 @@ def test_an_empty_file_is_the_defaults(tmp_path):
             {"nodes": {"trajectory_server": {"startup_timeout": 0}}},
             "nodes.trajectory_server.startup_timeout: must be > 0, not 0",
         ),
-        ({"record": {"enabled": True, "topics": ["/a b"]}}, "record.topics[0]: '/a b' is not"),
+        (
+            {"record": {"enabled": True, "topics": ["/a b"]}},
+            "record.topics[0]: topic name '/a b' is not",
+        ),
+        (
+            {"record": {"topics": ["bad//x"]}},
+            "record.topics[0]: topic name 'bad//x' is not a valid",
+        ),
+        ({"record": {"topics": ["/1abc"]}}, "record.topics[0]: topic name '/1abc' is not a valid"),
         ({"record": {"topics": ["/a", "/a"]}}, "record.topics: a topic is listed twice"),
         ({"record": {"output": ""}}, "record.output: empty"),
         ({"record": {"enabld": True}}, "record.enabld: unknown key"),
@@ -169,6 +178,15 @@ def test_a_bad_key_or_value_is_refused_naming_the_key(data, message, tmp_path):
         parse_config(data, base_dir=tmp_path)
     assert message in str(info.value)
     assert isinstance(info.value, BringupError)
+
+
+def test_an_existing_bag_folder_is_refused_before_anything_starts(tmp_path):
+    (tmp_path / "bag").mkdir()
+    config = parse_config({"record": {"enabled": True, "output": str(tmp_path / "bag")}})
+    with pytest.raises(BringupConfigError, match=r"record.output: .*bag exists already"):
+        check_startable(config)
+    check_startable(parse_config({"record": {"enabled": False, "output": str(tmp_path / "bag")}}))
+    check_startable(parse_config({"record": {"enabled": True, "output": str(tmp_path / "new")}}))
 
 
 def test_file_errors_name_the_file_and_the_line(tmp_path):

@@ -79,10 +79,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
 
-    from .bringup.config import load_config
+    from .bringup.config import check_startable, load_config
 
     try:
         config = load_config(args.config or default_config())
+        check_startable(config)
     except BringupConfigError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

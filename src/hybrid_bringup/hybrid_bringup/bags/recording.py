@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Iterable, Sequence
 
 from ..errors import BagError
@@ -24,6 +25,10 @@ __all__ = ["MIN_DEPTH", "normalize_topic", "selected", "is_hidden", "subscriptio
 
 #: Smallest history depth of a recording subscription.
 MIN_DEPTH = 100
+
+
+#: An absolute ROS topic name: tokens of letters, digits and ``_``, none starting with a digit.
+_NAME = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
 
 
 def normalize_topic(name: str) -> str:
@@ -36,9 +41,11 @@ def normalize_topic(name: str) -> str:
     if not stripped or stripped == "/":
         raise BagError(f"topic name {name!r} is empty")
     absolute = stripped if stripped.startswith("/") else "/" + stripped
-    allowed = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_/")
-    if not set(absolute) <= allowed or "//" in absolute or absolute.endswith("/"):
-        raise BagError(f"topic name {name!r} is not a valid ROS name (letters, digits, _ and /)")
+    if not _NAME.fullmatch(absolute):
+        raise BagError(
+            f"topic name {name!r} is not a valid ROS name (tokens of letters, digits and _, "
+            "not starting with a digit, between single /)"
+        )
     return absolute
 
 

@@ -28,7 +28,8 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import yaml
 
-from ..errors import BringupConfigError
+from ..bags.recording import normalize_topic
+from ..errors import BagError, BringupConfigError
 
 __all__ = [
     "TRANSPORTS",
@@ -39,6 +40,7 @@ __all__ = [
     "RecordConfig",
     "BringupConfig",
     "default_record_topics",
+    "check_startable",
     "load_config",
     "parse_config",
     "resolve_parameter_file",
@@ -70,7 +72,6 @@ DEFAULT_PARAMETER_FILES: Dict[str, Tuple[str, ...]] = {
 }
 
 _NAMESPACE = re.compile(r"^(/[A-Za-z][A-Za-z0-9_]*)*$")
-_TOPIC = re.compile(r"^/?[A-Za-z~{][A-Za-z0-9_~{}/]*$")
 
 
 @dataclass(frozen=True)
@@ -194,6 +195,22 @@ def default_record_topics(namespace: str = "") -> Tuple[str, ...]:
         f"{namespace}/epos2_driver/motion_status",
         "/diagnostics",
     )
+
+
+def check_startable(config: BringupConfig) -> None:
+    """What must hold on this machine before anything starts, beyond the file's own checks.
+
+    Raises:
+        BringupConfigError: ``record.output`` exists already (``bag_record`` never writes
+            over a bag, and would fail only after every node had started).
+    """
+    if config.record.enabled:
+        output = Path(config.record.output).expanduser()
+        if output.exists():
+            raise BringupConfigError(
+                f"record.output: {output} exists already (a bag is never written over): "
+                "remove it or name another folder"
+            )
 
 
 def load_config(path: Union[str, Path]) -> BringupConfig:
@@ -385,8 +402,10 @@ def _record(value: Any) -> RecordConfig:
         for i, v in enumerate(_list(data.get("topics", []), "record.topics"))
     )
     for i, topic in enumerate(topics):
-        if not _TOPIC.match(topic):
-            raise BringupConfigError(f"record.topics[{i}]: {topic!r} is not a topic name")
+        try:
+            normalize_topic(topic)
+        except BagError as exc:
+            raise BringupConfigError(f"record.topics[{i}]: {exc}") from None
     if len(set(topics)) != len(topics):
         raise BringupConfigError("record.topics: a topic is listed twice")
     output = _string(data.get("output", "bag"), "record.output")
