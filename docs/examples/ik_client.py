@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Forward and inverse kinematics from a running ``ik_server``, as your own node asks for them.
 
-Start the server first (docs/user-guide.md, "The IK/FK services"), then::
+Start the server first (docs/user-guide.md, section 5, "Starting one node at a time", or the
+whole stack with bringup, section 4), then::
 
     python docs/examples/ik_client.py
 

@@ -2,13 +2,14 @@
 """Move the tool with a MoveLinear goal to a running ``trajectory_server``, as your node would.
 
 Start the driver (simulated drives or real ones) and the server first (docs/user-guide.md,
-"Moving the robot"), then::
+section 4, "Starting the stack: bringup", or section 5 for one node at a time), then::
 
     python docs/examples/move_tool.py            # 2 cm along +y, orientation and roll held
     python docs/examples/move_tool.py -0.02      # and back
 
 The goal is relative (an offset in base_link from where the tool is), with the server's
-default scalings, cubic time law and 10 ms knots. Progress is printed from the action's
+default scalings, cubic time law and knot period (``default_period``: 10 ms in the server's
+shipped file, 20 ms under the shipped ``bringup_sim.yaml``). Progress is printed from the action's
 feedback. Exit code 0 when the result is SUCCEEDED / SUCCESS, 1 otherwise.
 """
 

@@ -211,6 +211,7 @@ def test_bad_arguments_exit_2_with_one_line(recorded, tmp_path):
         ("bag_play", [str(tmp_path / "nope")], "no such bag folder"),
         ("bag_play", [str(bag), "--rate", "0"], "--rate 0.0: must be a positive number"),
         ("bag_play", [str(bag), "--topics", "/nope"], "/nope not in the bag"),
+        ("bag_play", [str(bag), "--start-offset", "100"], "--start-offset 100: nothing to replay"),
         ("bag_info", [str(tmp_path)], "no metadata.yaml"),
     ]
     for exe, args, words in cases:

@@ -200,6 +200,12 @@ def main(argv: Optional[List[str]] = None) -> int:
             raise BagError(f"--restamp: topic(s) {', '.join(unknown)} not in the bag")
         messages = list(bag.messages())
         plan = plan_replay([(m.stamp_ns, m.topic) for m in messages], bag.start_ns, options)
+        if messages and not plan.messages:
+            length = (max(m.stamp_ns for m in messages) - bag.start_ns) * 1e-9
+            raise BagError(
+                f"--start-offset {args.start_offset:g}: nothing to replay, the bag's last "
+                f"message is {length:.3f} s after its first"
+            )
     except BagError as exc:
         print(f"bag_play: error: {exc}", file=sys.stderr)
         sys.exit(2)
