@@ -64,7 +64,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     """Run the bring-up until stopped; the exit status (see the module's docstring)."""
     own, ros_args = _split_ros_args(list(sys.argv[1:] if argv is None else argv))
     parser = argparse.ArgumentParser(
-        prog=PROG, description="Start the 3+4 hybrid robot's stack from one YAML file."
+        prog=PROG,
+        description="Start the 3+4 hybrid robot's stack from one YAML file.",
+        epilog="--ros-args ... after the file applies to bringup's own probe node (the one "
+        "that waits through DDS until every node is up); each node's own arguments are its "
+        "ros_args in the file (docs/bringup.md).",
     )
     parser.add_argument(
         "config", nargs="?", help="bring-up file (default: the shipped bringup_sim.yaml)"
