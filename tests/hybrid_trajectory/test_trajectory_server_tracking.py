@@ -95,9 +95,10 @@ def test_status_view_of_a_message():
         active_seq=0,
         node_id=6,
         joint="wrist_3",
+        start_late=0.25,
     )
     view = StatusView.of(msg)
-    assert view == StatusView(3, "r", 9, 12_000_000_034, 0, 6, "wrist_3")
+    assert view == StatusView(3, "r", 9, 12_000_000_034, 0, 6, "wrist_3", 0.25)
     assert view.describe() == "FAULT (trajectory 9): r"
     assert StatusView(42).describe() == "state 42"
 
@@ -165,3 +166,19 @@ def test_a_refusal_is_retried_once_when_nothing_was_sent_and_the_driver_can_move
     inactive = _ended(MotionState.REJECTED, "the node is inactive, not active", started=False)
     v = verdict(inactive, may_retry=True)
     assert v.code == ErrorCode.DRIVER_NOT_ACTIVE and not v.retry
+
+
+def test_the_trajectorys_time_follows_a_late_start_of_the_drives():
+    t = TrajectoryTracker(OURS)
+    at = OURS + 1_000_000_000  # 1 s after the stamp
+    assert t.elapsed(at) == pytest.approx(1.0)
+    t.update(status(MotionState.MOVING, seq=5, stamp=OURS, active=5))  # before the start
+    assert t.elapsed(at) == pytest.approx(1.0)
+    late = StatusView(int(MotionState.MOVING), "", 5, OURS, 5, start_late=0.477)
+    t.update(late)
+    assert t.start_late == 0.477 and t.elapsed(at) == pytest.approx(0.523)
+    t.update(status(MotionState.MOVING, seq=5, stamp=OURS, active=5))  # a status without it
+    assert t.elapsed(at) == pytest.approx(0.523)
+    other = TrajectoryTracker(OTHER)
+    other.update(late)  # about another trajectory: not ours to follow
+    assert other.start_late == 0.0

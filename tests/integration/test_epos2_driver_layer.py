@@ -350,3 +350,31 @@ def test_an_empty_trajectory_stops_the_running_one_smoothly(rig):
     # idle: nothing to stop
     assert d.submit(names, [], np.zeros((0, 7)), None) is None
     assert "no motion to stop" in d.motion_status.reason
+
+
+def test_a_late_start_of_a_stamped_trajectory_is_in_its_moving_status(axes, joint_limits):
+    # No latency allowed for the set-up: the driver means to start at once (holding the start
+    # until the stamp, 0.3 s ahead) but the drives' set-up comes first, and the MOVING statuses
+    # say how late, so that a client can follow the drives' time line
+    # (stamp + start_late); the final status keeps it too.
+    r = Rig(axes, joint_limits, start_latency=0.0, **RELAXED)
+    try:
+        d = r.driver
+        d.configure()
+        d.activate()
+        names, t, pos, vel = move()
+        d.submit(names, t, pos, vel, start_delay=0.3)
+        assert d.wait(10).state == MotionState.FINISHED
+        moving = [s for s in r.statuses if s.state == MotionState.MOVING]
+        assert moving[0].start_late == 0.0  # before the start: not known yet
+        late = {s.start_late for s in moving[1:]}
+        assert len(late) == 1 and 0.0 < late.pop() < 1.0
+        # on time: a stamp far enough ahead
+        n = len(r.statuses)
+        names, t, pos2, vel = move(home=pos[-1], sign=-1.0)
+        d.submit(names, t, pos2, vel, start_delay=1.0)
+        assert d.wait(10).state == MotionState.FINISHED
+        moving = [s for s in r.statuses[n:] if s.state == MotionState.MOVING]
+        assert moving and max(s.start_late for s in moving) < 0.05
+    finally:
+        r.close()

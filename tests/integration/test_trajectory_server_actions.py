@@ -158,8 +158,10 @@ def test_the_papers_line_ends_at_each_goal(stack):
         # the start delay comes on top: 0.4 s, up to 1.6 s when the driver refused the stamp
         assert all(0.0 <= f.time_left <= run.result.duration + 2.0 for f in fb)
         assert list(fb[-1].desired.name) == NAMES and len(fb[-1].measured.position) == 7
-        # measured (joint_states) against desired (the plan at the server's clock): it lags by
-        # the transport and, on a loaded machine, by a late start of the drives
+        # measured (joint_states) against desired (the plan on the drives' time line: the
+        # stamp plus their late start, MotionStatus.start_late): it lags by the transport and
+        # by up to about 0.5 s more on this machine (TODO: not yet explained; 2026-12-16
+        # measured 17 to 52 mm with fresh joint_states and start_late 0 to 0.28 s)
         errors = [round(f.tool_position_error, 4) for f in fb]
         assert all(0.0 <= e < 0.2 for e in errors), errors
         assert fb[-1].trajectory_seq == run.result.trajectory_seq

@@ -200,6 +200,7 @@ class _Motion:
     base: int
     total: int
     finish_reason: str = ""
+    start_late: float = 0.0  # s after the time its stamp asked for (streams from rest)
 
     @property
     def errors(self) -> Tuple[float, ...]:
@@ -1450,6 +1451,7 @@ class Epos2Driver:
             stamp=motion.ident.stamp,
             active_seq=motion.ident.seq,
             resampling_error=motion.errors,
+            start_late=motion.start_late,
         )
 
     def _refuse_unreferenced(
@@ -1538,6 +1540,9 @@ class Epos2Driver:
                 self._prepare_time = max(
                     0.8 * self._prepare_time, at - begun - streamer.start_wait
                 )
+                if self._active is not None and self._streamer is streamer:
+                    self._active.start_late = streamer.start_late
+            self._report_progress(streamer, streamer.points_sent)  # a MOVING with it, now
             if streamer.start_late > 0.05:
                 logger.warning(
                     "motion started %.3f s after the time its header.stamp asks for",

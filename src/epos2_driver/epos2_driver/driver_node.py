@@ -345,6 +345,7 @@ class Epos2DriverNode(LifecycleNode):
         msg.trajectory_stamp.nanosec = int(status.stamp[1])
         msg.active_seq = int(status.active_seq)
         msg.resampling_error = [float(e) for e in status.resampling_error]
+        msg.start_late = float(status.start_late)
         try:
             self._status_pub.publish(msg)
         except Exception:  # context shutting down

@@ -76,6 +76,8 @@ class MotionStatus:
             driver when it publishes).
         resampling_error: per joint (configured order), the largest distance of the drive's
             interpolation from the trajectory's curve, m or rad; empty when not planned.
+        start_late: s the drives started after the time the trajectory's stamp asked for
+            (0 before the start, when on time, and for a splice).
     """
 
     state: MotionState
@@ -88,6 +90,7 @@ class MotionStatus:
     stamp: Tuple[int, int] = (0, 0)
     active_seq: int = 0
     resampling_error: Tuple[float, ...] = ()
+    start_late: float = 0.0
 
 
 def rejected_status(

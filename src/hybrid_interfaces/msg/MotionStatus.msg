@@ -44,3 +44,8 @@ uint32 active_seq
 # of the PVT knots and the trajectory's curve through its points, m or rad. Empty when the
 # status is about no planned trajectory.
 float64[] resampling_error
+# How long after the time trajectory_stamp asks for (its receipt when the stamp is zero) the
+# drives started the trajectory, s; 0 while not started, when on time, and for a trajectory
+# spliced into a running one. A client that compares the drives with the trajectory's time
+# (the trajectory server's feedback) counts that time from trajectory_stamp + start_late.
+float64 start_late

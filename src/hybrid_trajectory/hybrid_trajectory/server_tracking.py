@@ -87,6 +87,8 @@ class StatusView:
         active_seq: the trajectory the drives execute (0: none).
         node_id: the drive concerned (0: none or several).
         joint: its joint ("" for none).
+        start_late: s the drives started after the trajectory's stamp asked (0: on time or
+            not started).
     """
 
     state: int
@@ -96,6 +98,7 @@ class StatusView:
     active_seq: int = 0
     node_id: int = 0
     joint: str = ""
+    start_late: float = 0.0
 
     @classmethod
     def of(cls, msg: Any) -> StatusView:
@@ -109,6 +112,7 @@ class StatusView:
             int(msg.active_seq),
             int(msg.node_id),
             str(msg.joint),
+            float(getattr(msg, "start_late", 0.0)),
         )
 
     def describe(self) -> str:
@@ -134,6 +138,7 @@ class TrajectoryTracker:
         outcome: how it ended, ``None`` while it has not.
         final: the status that ended it.
         reports: how many statuses named it.
+        start_late: s the drives started after its stamp asked (the driver's latest word).
     """
 
     def __init__(self, stamp_ns: int) -> None:
@@ -143,11 +148,19 @@ class TrajectoryTracker:
         self.outcome: Optional[Outcome] = None
         self.final: Optional[StatusView] = None
         self.reports = 0
+        self.start_late = 0.0
 
     @property
     def done(self) -> bool:
         """The trajectory ended (an :attr:`outcome` is set)."""
         return self.outcome is not None
+
+    def elapsed(self, now_ns: int) -> float:
+        """The trajectory's time at ``now_ns`` (the server's clock), s.
+
+        Counted from its stamp, less the time the drives started late (:attr:`start_late`).
+        """
+        return (int(now_ns) - self.stamp_ns) * 1e-9 - self.start_late
 
     def _about_this(self, status: StatusView) -> bool:
         if self.seq:
@@ -163,6 +176,7 @@ class TrajectoryTracker:
             self.reports += 1
             if status.state == MotionState.MOVING:
                 self.started = True
+                self.start_late = max(self.start_late, status.start_late)
             elif status.state in _FINAL:
                 self.outcome, self.final = _FINAL[MotionState(status.state)], status
             return True

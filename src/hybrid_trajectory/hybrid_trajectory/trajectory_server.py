@@ -853,7 +853,7 @@ class TrajectoryServer(Node):
         plan = motion.plan
         fb = run.action_type.Feedback()
         now = self.get_clock().now()
-        elapsed = (now.nanoseconds - tracker.stamp_ns) * 1e-9
+        elapsed = tracker.elapsed(now.nanoseconds)
         fb.progress, fb.time_left = progress(elapsed, plan.duration)
         q_des, qd_des = plan.sample(min(max(elapsed, 0.0), plan.duration))
         fb.desired.header.stamp = now.to_msg()
