@@ -78,6 +78,37 @@ def test_heartbeat_loss_is_detected(bus_pair):
         assert axis.wait_for_heartbeat(0.5) is NmtState.PRE_OPERATIONAL
 
 
+class _CostlyDrive:
+    """A drive whose every step costs ``cost`` s of CPU, whatever its length."""
+
+    def __init__(self, cost):
+        self.cost, self.time, self.steps = cost, 0.0, 0
+
+    def step(self, dt):
+        end = time.perf_counter() + self.cost
+        while time.perf_counter() < end:
+            pass
+        self.time += dt
+        self.steps += 1
+
+
+def test_the_clock_keeps_real_time_when_stepping_costs_more_than_the_step():
+    # Seven drives at 0.3 ms a step: 1 ms steps would need 2.1 s of CPU per second, and the
+    # drives fell behind the wall clock (2026-12-16: the driver process's seven simulated
+    # drives ran at 0.5 to 0.7 times real time during a stream, up to 1 s behind). A slice
+    # of lag is one step, so the simulated time keeps up with the wall time.
+    drives = [_CostlyDrive(0.0003) for _ in range(7)]
+    clock = SimClock(drives, dt=0.001, max_catch_up=0.01)
+    begun = time.monotonic()
+    clock.start()
+    time.sleep(0.5)
+    clock.stop()
+    wall = time.monotonic() - begun
+    assert all(d.time == pytest.approx(drives[0].time) for d in drives)
+    assert wall - 0.05 <= drives[0].time <= wall + 0.02, (wall, drives[0].time)
+    assert drives[0].steps < 0.5 * drives[0].time / 0.001  # slices, not 1 ms steps
+
+
 def test_state_machine_by_sdo_and_by_rpdo(bus_pair):
     master, device = bus_pair
     sim = SimDrive(device, 1)

@@ -1126,14 +1126,19 @@ class SimClock:
 
     A real drive runs in real time whatever the host does, so the clock does not lose time
     when its thread is held up (a loaded machine, the GIL): at every look at the wall clock it
-    steps the drives (in steps of ``dt``) until the simulated time is the wall time again.
+    steps the drives until the simulated time is the wall time again, one step of ``dt`` when
+    on time and one step per slice of at most ``max_catch_up`` simulated time when behind.
     A lag never accumulates: a clock that caught up only part of it per look would fall
     further behind at every look on a starved host, and the drives would consume their
-    FIFOs late by as much (observed: 0.6 s behind after a 1 s stream). Between two slices of
-    at most ``max_catch_up`` simulated time it gives the other threads a moment, so the frames
-    that arrived meanwhile (the receive thread's) reach the drives before they are stepped
-    past the frames' time. Only a gap longer than :data:`RESYNC_AFTER` (a suspended
-    process) is skipped.
+    FIFOs late by as much (observed: 0.6 s behind after a 1 s stream). Nor may a catch-up
+    cost CPU in proportion to the lag: stepping seven drives in 1 ms steps took more of the
+    driver process's GIL than the clock's thread got during a stream, and the drives ran at
+    0.5 to 0.7 times real time (2026-12-16: up to 1 s behind, the trajectory server's feedback
+    40 mm off the plan). A slice is one step: the models integrate a step of any length
+    exactly (segment ends included). Between two slices it gives the other threads a moment,
+    so the frames that arrived meanwhile (the receive thread's) reach the drives before they
+    are stepped past the frames' time. Only a gap longer than :data:`RESYNC_AFTER` (a
+    suspended process) is skipped.
 
     Args:
         drives: The drives to step together (anything with ``step(dt)``).
@@ -1200,9 +1205,10 @@ class SimClock:
             steps = max(1, int(lag / self.dt) + 1)
             while steps > 0 and not self._stop.is_set():
                 chunk = min(steps, max_steps)
-                for _ in range(chunk):
-                    for drive in self.drives:
-                        drive.step(self.dt)
+                # one step over the slice: the models integrate any step exactly (segment
+                # ends included), and a step costs the same whatever its length
+                for drive in self.drives:
+                    drive.step(chunk * self.dt)
                 next_tick += chunk * self.dt
                 steps -= chunk
                 if steps > 0:
