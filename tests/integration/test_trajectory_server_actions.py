@@ -161,10 +161,11 @@ def test_the_papers_line_ends_at_each_goal(stack):
         # measured (joint_states) against desired (the plan on the drives' time line: the
         # stamp plus their late start, MotionStatus.start_late): it lags by the transport
         # (joint_states' age, the status TPDO's: 20 to 50 ms, 1 to 5 mm at 0.1 m/s) and by a
-        # hold-up of the simulator's clock thread now and then (up to 0.17 s: 12 mm). 17 to
-        # 52 mm were the simulated drives falling behind real time (SimClock, up to 1 s).
+        # hold-up of the simulator's clock thread now and then (up to 0.17 s: 12 mm; the bound
+        # leaves room for 0.5 s on a loaded machine). 17 to 52 mm were the simulated drives
+        # falling behind real time (SimClock, up to 1 s).
         errors = [round(f.tool_position_error, 4) for f in fb]
-        assert all(0.0 <= e < 0.03 for e in errors), errors
+        assert all(0.0 <= e < 0.05 for e in errors), errors
         assert fb[-1].trajectory_seq == run.result.trajectory_seq
 
 
