@@ -1,15 +1,12 @@
 """docs/make_figures.py still runs against the current model and writes sensible PNGs."""
 
-import importlib.util
 import struct
-import sys
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pytest
+from doc_scripts import DOCS, load_script
 
-SCRIPT = Path(__file__).resolve().parents[2] / "docs" / "make_figures.py"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 # name -> minimum (width, height) in pixels
@@ -20,18 +17,6 @@ EXPECTED = {
     "trajectory_limits.png": (1200, 800),
     "trajectory_knots.png": (1200, 900),
 }
-
-
-def load_script():
-    """Import docs/make_figures.py as a module (without leaving a __pycache__ in docs/)."""
-    spec = importlib.util.spec_from_file_location("make_figures", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    saved, sys.dont_write_bytecode = sys.dont_write_bytecode, True
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.dont_write_bytecode = saved
-    return module
 
 
 def png_header(path):
@@ -56,7 +41,7 @@ def png_header(path):
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory):
     out = tmp_path_factory.mktemp("figures")
-    module = load_script()
+    module = load_script("make_figures")
     assert module.main(["--out", str(out), "--samples", "40"]) == 0
     return out
 
@@ -88,7 +73,7 @@ def test_png_is_not_blank(figures, name):
 
 
 def test_only_option_writes_one_figure(tmp_path):
-    module = load_script()
+    module = load_script("make_figures")
     assert module.main(["--out", str(tmp_path), "--only", "home"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["home_pose.png"]
 
@@ -96,6 +81,6 @@ def test_only_option_writes_one_figure(tmp_path):
 def test_committed_figures_exist():
     """The docs embed these files: they must be in docs/figures."""
     for name in EXPECTED:
-        path = SCRIPT.parent / "figures" / name
+        path = DOCS / "figures" / name
         assert path.is_file(), f"{path} missing: run python docs/make_figures.py"
         png_header(path)
