@@ -487,7 +487,8 @@ class Rig:
         self.producers.start()
         self.scalings = scalings
         self.probes = [KnotProbe(s) for s in self.sims]
-        self.clock = SimClock(self.probes, dt=sim_dt)  # type: ignore[arg-type]  # duck-typed drives
+        # fine steps: the probes compare each drive at the end of the step that reaches a knot
+        self.clock = SimClock(self.probes, dt=sim_dt, fine_steps=True)  # type: ignore[arg-type]
         #: per drive: wall time and simulated time of every record its FIFO accepted
         self.arrivals: List[List[float]] = [[] for _ in self.sims]
         self.arrivals_sim: List[List[float]] = [[] for _ in self.sims]

@@ -105,10 +105,12 @@ def graph(tmp_path_factory):
 
 
 def test_publishes_every_urdf_joint_with_the_library_values_and_the_input_stamp(graph):
+    for box in graph.received.values():  # pytest's rerun of this test starts afresh
+        box.clear()
     qs = configurations(25)
     for k, q in enumerate(qs):
         graph.publish(q, stamp_sec=1000 + k)
-        graph.spin_for(0.02)
+        graph.spin_for(0.05)  # 20 Hz: a node's subscription queue (depth 10) never overflows
     graph.spin_for(15.0, until=lambda: len(graph.by_stamp()) >= len(qs))
     got = graph.by_stamp()
     assert sorted(got) == [1000 + k for k in range(len(qs))], graph.node_process.output()

@@ -1144,6 +1144,9 @@ class SimClock:
         drives: The drives to step together (anything with ``step(dt)``).
         dt: Step size in seconds.
         max_catch_up: Most simulated time stepped without a pause for the other threads, s.
+        fine_steps: also catch up in steps of ``dt`` (a slice is then several steps), for a
+            probe that compares the drives at every step's end with what is due then (the
+            driver benchmark's knot check); it costs CPU in proportion to the lag.
 
     Attributes:
         max_lag: The largest lag behind the wall time seen, s.
@@ -1157,12 +1160,19 @@ class SimClock:
     #: Pause (s) between two slices of a catch-up, for the receive threads.
     SLICE_PAUSE = 0.0002
 
-    def __init__(self, drives: Sequence[SimDrive], dt: float = 0.001, max_catch_up: float = 0.01):
+    def __init__(
+        self,
+        drives: Sequence[SimDrive],
+        dt: float = 0.001,
+        max_catch_up: float = 0.01,
+        fine_steps: bool = False,
+    ):
         if dt <= 0 or max_catch_up < dt:
             raise ValueError("dt must be > 0 and max_catch_up >= dt")
         self.drives = list(drives)
         self.dt = dt
         self.max_catch_up = max_catch_up
+        self.fine_steps = fine_steps
         self.max_lag = 0.0
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
@@ -1205,10 +1215,12 @@ class SimClock:
             steps = max(1, int(lag / self.dt) + 1)
             while steps > 0 and not self._stop.is_set():
                 chunk = min(steps, max_steps)
-                # one step over the slice: the models integrate any step exactly (segment
-                # ends included), and a step costs the same whatever its length
-                for drive in self.drives:
-                    drive.step(chunk * self.dt)
+                # one step over the slice (the models integrate any step exactly, segment
+                # ends included, and a step costs the same whatever its length), unless
+                # fine steps are asked for
+                for _ in range(chunk if self.fine_steps else 1):
+                    for drive in self.drives:
+                        drive.step(self.dt if self.fine_steps else chunk * self.dt)
                 next_tick += chunk * self.dt
                 steps -= chunk
                 if steps > 0:
