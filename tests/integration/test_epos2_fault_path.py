@@ -76,6 +76,7 @@ def _fault_mid_line(axes, joint_limits, request, coordinated, carrying=None):
     d.configure()
     d.activate()
     recorder = _Recorder(rig.sims, plan.duration * 500.0)
+    rig.sims.clock.fine_steps = True  # the recorder samples every drive every 1 ms
     rig.sims.clock.drives.append(recorder)
     d.submit(robot.joint_names, plan.times[1:], plan.positions[1:], plan.velocities[1:])
     status = d.wait(10)
