@@ -1218,9 +1218,10 @@ class SimClock:
                 # one step over the slice (the models integrate any step exactly, segment
                 # ends included, and a step costs the same whatever its length), unless
                 # fine steps are asked for
-                for _ in range(chunk if self.fine_steps else 1):
+                n, h = (chunk, self.dt) if self.fine_steps else (1, chunk * self.dt)
+                for _ in range(n):
                     for drive in self.drives:
-                        drive.step(self.dt if self.fine_steps else chunk * self.dt)
+                        drive.step(h)
                 next_tick += chunk * self.dt
                 steps -= chunk
                 if steps > 0:

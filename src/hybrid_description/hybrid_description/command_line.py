@@ -70,23 +70,11 @@ def parameter_assignments(argv: Sequence[str]) -> List[ParameterAssignment]:
     Malformed assignments (no ``:=``) are left to rcl, which refuses them itself.
     """
     out: List[ParameterAssignment] = []
-    inside = False
-    args = list(argv)
-    n = 0
-    while n < len(args):
-        arg = args[n]
-        if arg == "--ros-args":
-            inside = True
-        elif inside and arg == "--":
-            inside = False
-        elif inside and arg in ("-p", "--param") and n + 1 < len(args):
-            n += 1
-            rule = args[n]
-            if ":=" in rule:
-                target, value = rule.split(":=", 1)
-                node, _, name = target.rpartition(":")
-                out.append(ParameterAssignment(node or None, name, value))
-        n += 1
+    for rule in _ros_args_values(argv, ("-p", "--param")):
+        if ":=" in rule:
+            target, value = rule.split(":=", 1)
+            node, _, name = target.rpartition(":")
+            out.append(ParameterAssignment(node or None, name, value))
     return out
 
 
@@ -123,18 +111,22 @@ class FileValue:
         return re.fullmatch(pattern, fully_qualified_name) is not None
 
 
-def _ros_args_values(argv: Sequence[str], flag: str) -> List[str]:
-    """The argument after each ``flag`` inside the ``--ros-args`` sections of ``argv``."""
+def _ros_args_values(argv: Sequence[str], flags: Sequence[str]) -> List[str]:
+    """The argument after each of ``flags`` inside the ``--ros-args`` sections of ``argv``."""
     out: List[str] = []
     inside = False
     args = list(argv)
-    for n, arg in enumerate(args):
+    n = 0
+    while n < len(args):
+        arg = args[n]
         if arg == "--ros-args":
             inside = True
         elif inside and arg == "--":
             inside = False
-        elif inside and arg == flag and n + 1 < len(args):
-            out.append(args[n + 1])
+        elif inside and arg in flags and n + 1 < len(args):
+            n += 1
+            out.append(args[n])
+        n += 1
     return out
 
 
@@ -162,7 +154,7 @@ def file_values(argv: Sequence[str]) -> List[FileValue]:
     import yaml
 
     out: List[FileValue] = []
-    for path in _ros_args_values(argv, "--params-file"):
+    for path in _ros_args_values(argv, ("--params-file",)):
         try:
             with open(path, encoding="utf-8") as handle:
                 root = yaml.compose(handle)
