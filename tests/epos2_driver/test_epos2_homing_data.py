@@ -211,6 +211,9 @@ def test_a_homing_report_says_what_homed_what_failed_and_why():
     assert not report.ok and [o.joint for o in report.failures] == ["leg_b"]
     assert report.summary() == (
         "homed leg_a in 0.50 s; leg_b not homed: homing error (bit 13); "
-        "not homed (tool_roll: referenced externally)"
+        "tool_roll referenced externally"
     )
     assert HomingReport(()).summary() == "nothing to home" and HomingReport(()).ok
+    # ~/init on referenced axes: one short line, not each axis' homing story
+    left = HomingReport((), (("leg_a", "already referenced"), ("leg_b", "already referenced")))
+    assert left.summary() == "nothing to home: leg_a, leg_b already referenced" and left.ok

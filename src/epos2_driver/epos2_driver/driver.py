@@ -99,7 +99,7 @@ from .motion import (
     rejected_status,
 )
 from .parameters import PARAMETER_DEFAULTS, loop_period
-from .protocol.bus_load import BusBudget
+from .protocol.bus_load import BusBudget, bitrate_text
 from .protocol.cia402 import Controlword, State402
 from .protocol.commands import NmtCommand, SdoWrite
 from .protocol.commissioning import (
@@ -611,6 +611,9 @@ class Epos2Driver:
             self._status = status
         if status.state in (MotionState.FAULT, MotionState.REJECTED):
             logger.error("motion %s: %s", status.state.name, status.reason)
+        elif status.state is MotionState.FINISHED and status.seq:
+            reason = f": {status.reason}" if status.reason else ""
+            logger.info("trajectory %d finished%s", status.seq, reason)
         if self._on_status is not None:
             try:
                 self._on_status(status)
@@ -714,12 +717,11 @@ class Epos2Driver:
         budget = self.config.bus_budget
         shortest = budget.shortest_period_ms()
         logger.info(
-            "CAN bus %d bit/s: SYNC, status TPDOs and heartbeats take %.1f %%; trajectories "
-            "are admitted up to %.0f %% (bus_load_limit): segments of %s ms or more",
-            budget.bitrate,
+            "CAN bus %s: %.1f %% background load; trajectories admitted up to %.0f %% (%s)",
+            bitrate_text(budget.bitrate),
             100.0 * budget.background_fraction,
             100.0 * budget.limit,
-            shortest if shortest is not None else "(none)",
+            f"segments of {shortest} ms or more" if shortest is not None else "none fits",
         )
         pacer = getattr(self.network, "pacer", None)
         if pacer is None:
@@ -728,7 +730,7 @@ class Epos2Driver:
                 "overflow a SocketCAN transmit queue (ENOBUFS)"
             )
         else:
-            logger.info("CAN bus: %s", pacer.describe())
+            logger.debug("CAN bus: %s", pacer.describe())
             advice = pacer.tx_queue_advice()
             if advice:
                 logger.warning("CAN bus: %s", advice)
@@ -790,7 +792,7 @@ class Epos2Driver:
                     )
             c = axis.read_commissioning()
             found.append(c)
-            logger.info("drive %d (%s): %s", cfg.node_id, cfg.joint, c.summary())
+            logger.debug("drive %d (%s): %s", cfg.node_id, cfg.joint, c.summary())
             why = commissioning_problems(c, cfg.scaling.counts_per_rev)
             if why:
                 problems[cfg.node_id] = why
@@ -799,6 +801,13 @@ class Epos2Driver:
         with self._lock:
             self._commissioning = found
             self._problems = problems
+        firmware = sorted({f"0x{c.firmware_version:04X}" for c in found if c is not None})
+        logger.info(
+            "commissioning of %d drives read (firmware %s): %s",
+            len(found),
+            ", ".join(firmware),
+            f"{sum(map(len, problems.values()))} problems (above)" if problems else "fits",
+        )
 
     def _read_references(self, axes: Sequence[Epos2Axis]) -> None:
         """Which axes are referenced: ``referenced_externally``, else the drive's bit 15.
@@ -853,11 +862,7 @@ class Epos2Driver:
             self._references = found
         missing = [a.joint for a in self.config.axes if not found[a.node_id].referenced]
         if missing:
-            logger.warning(
-                "not referenced: %s; motion of these joints is refused until they are homed "
-                "(~/home)",
-                ", ".join(missing),
-            )
+            logger.info("not referenced yet: %s (home them: ~/home)", ", ".join(missing))
 
     def commissioning_mismatch(self) -> Optional[CommissioningMismatch]:
         """The reasons activation is refused, or ``None`` when the commissioning fits."""
@@ -1434,10 +1439,19 @@ class Epos2Driver:
             if spliced_at is not None
             else ""
         )
+        scalings = [a.scaling for a in self.config.axes]
+        logger.debug("trajectory %d: %s%s", ident.seq, plan.summary(scalings), where)
+        worst: Dict[str, float] = {}
+        for scaling, error in zip(scalings, plan.resampling_error):
+            worst[scaling.joint_unit] = max(worst.get(scaling.joint_unit, 0.0), float(error))
+        points = f"{plan.points_given} points" if plan.kind == "trajectory" else plan.kind
         logger.info(
-            "trajectory %d: %s%s",
+            "trajectory %d: %s, %.3f s (%d knots), resampling error <= %s%s",
             ident.seq,
-            plan.summary([a.scaling for a in self.config.axes]),
+            points,
+            plan.encoded.duration_ms / 1000.0,
+            plan.n_knots,
+            ", ".join(f"{e:.2g} {unit}" for unit, e in worst.items()),
             where,
         )
 
@@ -1997,10 +2011,10 @@ class Epos2Driver:
             with self._lock:
                 ref = self._references.get(cfg.node_id, _NOT_READ)
             if ref.external:
-                skipped.append((cfg.joint, "referenced externally (referenced_externally)"))
+                skipped.append((cfg.joint, "referenced externally"))
                 continue
             if only_unreferenced and ref.referenced:
-                skipped.append((cfg.joint, f"already referenced: {ref.how}"))
+                skipped.append((cfg.joint, "already referenced"))
                 continue
             if cfg.homing is None or cfg.homing_setup is None:
                 raise ConfigError(
@@ -2015,8 +2029,10 @@ class Epos2Driver:
             )
 
         running: Dict[int, Tuple[AxisConfig, Epos2Axis, JointHoming, HomingSetup]] = {}
+        if selected:
+            logger.info("homing %s", ", ".join(cfg.joint for _, cfg, _, _, _ in selected))
         for i, cfg, axis, homing, setup in selected:
-            logger.info(
+            logger.debug(
                 "drive %d (%s): homing with %s",
                 cfg.node_id,
                 cfg.joint,
@@ -2121,7 +2137,9 @@ class Epos2Driver:
             tuple(skipped),
             time.monotonic() - started_at,
         )
-        (logger.info if report.ok else logger.error)("homing: %s", report.summary())
+        (logger.info if report.ok else logger.error)(
+            "homing: %s" if report.outcomes else "%s", report.summary()
+        )
         return report
 
     def _homed(
@@ -2142,7 +2160,7 @@ class Epos2Driver:
                 f"homed with {homing.info} (home position {homing.home_position:g} {unit})",
                 since=time.monotonic(),
             )
-        logger.info("drive %d (%s): %s", cfg.node_id, cfg.joint, text)
+        logger.debug("drive %d (%s): %s", cfg.node_id, cfg.joint, text)
         return HomingOutcome(cfg.joint, cfg.node_id, True, text, elapsed, position)
 
     # ------------------------------------------------------------------ diagnostics

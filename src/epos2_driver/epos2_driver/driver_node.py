@@ -46,10 +46,17 @@ Topics:
   after the node's fully qualified name, :mod:`.diagnostics`) and ``~/motion_status``
   (hybrid_interfaces/MotionStatus, transient local).
 
-Timers (joint states, diagnostics, autostart) run on the steady clock, so ``use_sim_time``
-without a ``/clock`` does not stop them; message stamps follow the node's clock. Python
+Wall time only: the drives run on it, so ``use_sim_time:=true`` is refused at start-up (exit
+code 2, one line; :func:`hybrid_description.ros_parameters.refuse_sim_time`) and a later set
+of it is refused too. Timers (joint states, diagnostics, autostart, the graph check) run on
+the steady clock; message stamps are system time. Python
 ``logging`` records of the driver modules go to the node's ROS logger (:mod:`.log_bridge`);
 under ``--log-level debug`` the frames the master sends are traced (:mod:`.bus_trace`).
+
+A second driver: every :data:`GRAPH_CHECK_PERIOD` s the node looks at the ROS graph and warns
+once per other node that publishes its ``~/motion_status``, or takes its
+``~/joint_trajectory`` and publishes a motion status (another driver, e.g. of a second stack
+in the same ROS domain), :mod:`.graph_check`.
 
 ``~/motion_status`` carries the driver's :class:`~.motion.MotionStatus`: once configured the
 driver makes every status, REJECTED included (:meth:`~.driver.Epos2Driver.reject`); the node
@@ -70,7 +77,7 @@ import threading
 import time
 import traceback
 from types import FrameType
-from typing import Any, Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence, Set
 
 import can
 import canopen
@@ -99,6 +106,7 @@ from hybrid_description import ParameterError, RobotDescription, description_fro
 from hybrid_description.ros_parameters import (
     declare_checked_parameters,
     declare_description_parameters,
+    refuse_sim_time,
 )
 from hybrid_interfaces.msg import MotionStatus as MotionStatusMsg  # type: ignore[import-untyped]
 
@@ -113,6 +121,7 @@ from .errors import (
     Epos2Error,
     TrajectoryRejected,
 )
+from .graph_check import MOTION_STATUS_TYPE, full_name, other_drivers
 from .lifecycle_requests import resolve_transition
 from .motion import (
     MotionState,
@@ -132,6 +141,8 @@ from .units import axis_scalings
 __all__ = ["Epos2DriverNode", "StopRequest", "install_stop_signals", "init", "spin", "main"]
 
 NODE_NAME = "epos2_driver"
+#: s between two looks at the graph for a second driver (:mod:`.graph_check`).
+GRAPH_CHECK_PERIOD = 2.0
 
 _STATE_LABELS = {
     LifecycleState.PRIMARY_STATE_UNCONFIGURED: "unconfigured",
@@ -156,7 +167,7 @@ def _diagnostic_status(entry: DiagnosticEntry) -> DiagnosticStatus:
 
 
 def _steady_clock() -> Clock:
-    """The clock of the node's timers: steady, whatever ``use_sim_time`` says."""
+    """The clock of the node's timers: steady (the system clock can jump)."""
     return Clock(clock_type=ClockType.STEADY_TIME)
 
 
@@ -189,6 +200,7 @@ class Epos2DriverNode(LifecycleNode):
         **kwargs: Any,
     ) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        refuse_sim_time(self)  # the drives run on wall time (a ParameterError: exit 2)
         defaults = dict(parameter_defaults or {})
         unknown = set(defaults) - {p.name for p in DRIVER_PARAMETERS}
         if unknown:
@@ -227,7 +239,7 @@ class Epos2DriverNode(LifecycleNode):
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         # raw: the callback gets the serialized message and the driver's planner thread reads
         # it (trajectory_cdr), so a large trajectory never stalls the executor.
-        self.create_subscription(
+        self._trajectory_sub = self.create_subscription(
             JointTrajectory, "~/joint_trajectory", self._on_trajectory, 10, raw=True
         )
         # ~/init and ~/home in a group of their own: ~/halt, joint states and diagnostics go
@@ -241,7 +253,7 @@ class Epos2DriverNode(LifecycleNode):
         # the process dies): check the request first (lifecycle_requests).
         self._lifecycle_change_state = self._service_change_state.callback
         self._service_change_state.callback = self._on_change_state
-        # The hardware loops run on steady time: use_sim_time without /clock must not stop them.
+        # The hardware loops run on steady time (a jump of the system clock does not stop them).
         self._joint_timer = self.create_timer(
             1.0 / self._p("joint_state_rate"), self._publish_joint_states, clock=_steady_clock()
         )
@@ -254,6 +266,11 @@ class Epos2DriverNode(LifecycleNode):
             self.create_timer(0.01, self._autostart_once, clock=_steady_clock())
             if self._p("autostart")
             else None
+        )
+        # a second driver on these topics (another stack in this ROS domain): warned once each
+        self._graph_warned: Set[str] = set()
+        self._graph_timer = self.create_timer(
+            GRAPH_CHECK_PERIOD, self._check_graph, clock=_steady_clock()
         )
 
     # ------------------------------------------------------------------ helpers
@@ -268,6 +285,41 @@ class Epos2DriverNode(LifecycleNode):
         result = self._init()
         if not result.success:
             self.get_logger().error(f"autostart failed: {result.message}")
+
+    def _check_graph(self) -> None:
+        """Warn once per other node that looks like a second driver (:mod:`.graph_check`)."""
+
+        def publishes_status(node: str) -> bool:
+            namespace, _, name = node.rpartition("/")
+            try:
+                topics = self.get_publisher_names_and_types_by_node(name, namespace or "/")
+            except Exception:  # the node left meanwhile
+                return False
+            return any(MOTION_STATUS_TYPE in types for _, types in topics)
+
+        status_topic = self._status_pub.topic_name
+        trajectory_topic = self._trajectory_sub.topic_name
+        try:
+            found = other_drivers(
+                self.get_fully_qualified_name(),
+                status_topic,
+                [
+                    full_name(e.node_name, e.node_namespace)
+                    for e in self.get_publishers_info_by_topic(status_topic)
+                ],
+                trajectory_topic,
+                [
+                    full_name(e.node_name, e.node_namespace)
+                    for e in self.get_subscriptions_info_by_topic(trajectory_topic)
+                ],
+                publishes_status,
+            )
+        except Exception:  # the context is shutting down
+            return
+        for node, line in found.items():
+            if node not in self._graph_warned:
+                self._graph_warned.add(node)
+                self.get_logger().warning(line)
 
     def _lifecycle_id(self) -> int:
         return self._state_machine.current_state[0]

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -261,8 +261,8 @@ class HomingReport:
 
     Attributes:
         outcomes: one per axis homed, in joint order.
-        skipped: ``(joint, why)`` of the axes not homed (referenced externally, or already
-            referenced when only the unreferenced ones were asked for).
+        skipped: ``(joint, why)`` of the axes left alone: ``referenced externally``, or
+            ``already referenced`` when only the unreferenced ones were asked for.
         duration: the whole run, s.
     """
 
@@ -288,11 +288,13 @@ class HomingReport:
             parts.append(f"homed {', '.join(done)} in {self.duration:.2f} s")
         for o in self.failures:
             parts.append(f"{o.joint} not homed: {o.text}")
-        if self.skipped:
-            parts.append(
-                "not homed (" + "; ".join(f"{joint}: {why}" for joint, why in self.skipped) + ")"
-            )
-        return "; ".join(parts) if parts else "nothing to home"
+        left: Dict[str, List[str]] = {}
+        for joint, why in self.skipped:
+            left.setdefault(why, []).append(joint)
+        skipped = [f"{', '.join(joints)} {why}" for why, joints in left.items()]
+        if not self.outcomes:
+            return "nothing to home" + (": " + "; ".join(skipped) if skipped else "")
+        return "; ".join(parts + skipped)
 
 
 def unreferenced_moves(

@@ -7,7 +7,9 @@ double, string, arrays. So ``--params-file robot.yaml -p geometry.d_b:=abc`` lea
 double in place and the string is dropped without a word; so is a value of another type in a
 second ``--params-file`` (e.g. bringup's generated overrides). :func:`wrong_type_assignments`
 finds such values, on the command line and in its parameter files, so that the node can
-refuse them.
+refuse them. Likewise a value for a parameter the node does not declare is ignored by rclpy
+without a word (a misspelled ``-p autostrat:=true``): :func:`undeclared_names` finds those,
+with the closest declared name, so that the node can warn.
 
 The rules followed are those of the ROS 2 design article *ROS Command Line Arguments*:
 ROS arguments stand between ``--ros-args`` and ``--`` (or the end), ``-p``/``--param`` takes
@@ -18,6 +20,7 @@ double (``strtod``), else a string; a quoted scalar is a string.
 
 from __future__ import annotations
 
+import difflib
 import re
 from dataclasses import dataclass
 from typing import Any, Iterable, List, Optional, Sequence, Tuple
@@ -29,6 +32,7 @@ __all__ = [
     "FileValue",
     "file_values",
     "parameter_assignments",
+    "undeclared_names",
     "value_kind",
     "wrong_type_assignments",
 ]
@@ -294,3 +298,53 @@ def wrong_type_assignments(
         if wrong:
             problems.append(f"{a.name}: -p value {a.value!r} {wrong}")
     return problems
+
+
+def _closest(name: str, declared: Sequence[str]) -> Optional[str]:
+    """The declared name ``name`` is most likely a misspelling of (None: none is close)."""
+    found = difflib.get_close_matches(name, declared, n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
+def undeclared_names(
+    argv: Sequence[str], declared: Iterable[str], fully_qualified_name: str
+) -> List[str]:
+    """One warning line per value of the command line for a parameter the node does not have.
+
+    rcl hands a node every ``-p`` and parameter-file value meant for it; rclpy keeps the ones
+    of the parameters the node declares and ignores the others without a word, so a
+    misspelled name (``-p autostrat:=true``) leaves the default in place. Checked here:
+
+    * every ``-p`` assignment for this node (without a node part, or naming this node);
+    * every value of a ``--params-file`` under this node's own key (``/epos2_driver``,
+      ``epos2_driver``); under a wildcard key (``/**``, ``/robot1/*``), which many nodes
+      share, only a name close to one of this node's (then most likely a misspelling).
+
+    Args:
+        argv: the command line (with its ``--ros-args`` sections).
+        declared: every parameter the node has declared (``use_sim_time`` included).
+        fully_qualified_name: the node's namespace and name (``/robot1/epos2_driver``).
+
+    Returns:
+        Lines like ``-p autostrat:=true ignored: /epos2_driver has no parameter 'autostrat';
+        did you mean 'autostart'?``; empty when every name is declared.
+    """
+    names = sorted(set(declared))
+    lines: List[str] = []
+
+    def line(what: str, name: str, closest: Optional[str]) -> str:
+        hint = f"; did you mean {closest!r}?" if closest else ""
+        return f"{what} ignored: {fully_qualified_name} has no parameter {name!r}{hint}"
+
+    for value in file_values(argv):
+        if value.name in names or not value.applies_to(fully_qualified_name):
+            continue
+        closest = _closest(value.name, names)
+        if "*" in value.node and closest is None:
+            continue  # most likely for another node sharing the file
+        lines.append(line(f"{value.name} in {value.path}", value.name, closest))
+    for a in parameter_assignments(argv):
+        if a.name in names or not a.applies_to(fully_qualified_name):
+            continue
+        lines.append(line(f"-p {a.name}:={a.value}", a.name, _closest(a.name, names)))
+    return lines

@@ -8,7 +8,12 @@ their model with :func:`hybrid_description.description_from_parameters`.
 A value that does not fit (out of range, of another type, also a ``-p`` assignment of another
 type that rcl would drop silently, see :mod:`hybrid_description.command_line`) is refused
 with a :class:`~hybrid_description.errors.ParameterError` naming the key, instead of rclpy's
-exception with its traceback.
+exception with its traceback. A ``-p`` or parameter-file name that the node does not declare
+(which rclpy ignores without a word) gets a warning naming the closest declared parameter
+(:func:`warn_undeclared_parameters`, run at the end of :func:`declare_description_parameters`).
+
+Sim time: the drives run on wall time, so the nodes that command them refuse
+``use_sim_time`` (:func:`refuse_sim_time`); the nodes that only observe take it.
 """
 
 from __future__ import annotations
@@ -21,22 +26,32 @@ from rcl_interfaces.msg import (  # type: ignore[import-untyped]
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
+    SetParametersResult,
 )
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
 )
 
-from .command_line import wrong_type_assignments
+from .command_line import undeclared_names, wrong_type_assignments
 from .description import check_value, default_description_path, read_parameters
 from .errors import DescriptionError, ParameterError
 from .parameters import PARAMETER_SPECS, ParameterSpec
 
 __all__ = [
+    "SIM_TIME_REFUSAL",
     "descriptor_for",
     "declare_checked_parameters",
     "declare_description_parameters",
+    "refuse_sim_time",
+    "warn_undeclared_parameters",
 ]
+
+#: Why a node that commands the drives refuses ``use_sim_time`` (docs/user-guide.md, "Sim time").
+SIM_TIME_REFUSAL = (
+    "use_sim_time = true refused: the drives run on wall time and this node commands them; "
+    "start it without use_sim_time"
+)
 
 #: rclpy's type names (Parameter.Type) in the words of the specs.
 _RCLPY_TYPES = {
@@ -172,6 +187,9 @@ def declare_description_parameters(
         ``{dotted.key: value}`` of the declared parameters (the shipped file's values unless
         overridden, e.g. by ``--params-file``).
 
+    Every node of the stack calls this after declaring its own parameters: it ends with
+    :func:`warn_undeclared_parameters`, which then knows all of them.
+
     Raises:
         DescriptionError: a value out of its range or of the wrong type, one line per key
             (the cross-key checks are :func:`~hybrid_description.description_from_parameters`').
@@ -188,4 +206,55 @@ def declare_description_parameters(
         elif spec.kind == "double":
             default = float(default)
         entries.append((spec, default))
-    return declare_checked_parameters(node, entries, argv, DescriptionError)
+    values = declare_checked_parameters(node, entries, argv, DescriptionError)
+    warn_undeclared_parameters(node, argv)
+    return values
+
+
+def warn_undeclared_parameters(node: Any, argv: Optional[Sequence[str]] = None) -> List[str]:
+    """Warn (one line each) about command-line values for parameters the node does not have.
+
+    See :func:`hybrid_description.command_line.undeclared_names`: a ``-p`` name, or a name in a
+    parameter file under the node's key, that no declared parameter has, with the closest
+    declared name. Call it once the node has declared all its parameters.
+
+    Args:
+        node: an ``rclpy.node.Node`` (or LifecycleNode).
+        argv: the process's command line (default ``sys.argv``).
+
+    Returns:
+        The lines logged.
+    """
+    declared = node.list_parameters([], 0).names
+    lines = undeclared_names(
+        sys.argv if argv is None else argv, declared, node.get_fully_qualified_name()
+    )
+    for line in lines:
+        node.get_logger().warning(line)
+    return lines
+
+
+def refuse_sim_time(node: Any) -> None:
+    """Refuse ``use_sim_time`` on a node that commands the drives; call it at start-up.
+
+    The drives run on wall time: a trajectory stamped in ``/clock`` time would start, for the
+    driver, decades in the past (or never). So ``use_sim_time:=true`` (``-p`` or a parameter
+    file) is refused when the node starts, and a later ``ros2 param set ... use_sim_time true``
+    is answered ``successful = false`` with the same reason. Nodes that only observe (e.g.
+    ``urdf_joint_state_publisher`` under ``bag_play --clock``) do not call this.
+
+    Args:
+        node: an ``rclpy.node.Node`` (or LifecycleNode), right after ``Node.__init__``.
+
+    Raises:
+        ParameterError: ``use_sim_time`` is true (:data:`SIM_TIME_REFUSAL`).
+    """
+    if node.get_parameter("use_sim_time").value:
+        raise ParameterError([SIM_TIME_REFUSAL], f"of node {node.get_fully_qualified_name()}")
+
+    def refuse(parameters: List[Any]) -> SetParametersResult:
+        if any(p.name == "use_sim_time" and p.value for p in parameters):
+            return SetParametersResult(successful=False, reason=SIM_TIME_REFUSAL)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(refuse)

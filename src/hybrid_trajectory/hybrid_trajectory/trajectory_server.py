@@ -63,6 +63,7 @@ from hybrid_description import ParameterError, description_from_parameters
 from hybrid_description.ros_parameters import (
     declare_checked_parameters,
     declare_description_parameters,
+    refuse_sim_time,
 )
 from hybrid_interfaces.action import MoveJoints, MoveLinear  # type: ignore[import-untyped]
 from hybrid_interfaces.msg import MotionStatus  # type: ignore[import-untyped]
@@ -228,6 +229,7 @@ class TrajectoryServer(Node):
 
     def __init__(self, argv: Optional[List[str]] = None, **kwargs: Any) -> None:
         super().__init__("trajectory_server", **kwargs)
+        refuse_sim_time(self)  # the drives run on wall time
         source = f"of node {self.get_fully_qualified_name()}"
         own = declare_checked_parameters(
             self, [(p.spec, p.default) for p in SERVER_PARAMETERS], argv
