@@ -1,4 +1,5 @@
-"""The -p assignments of a ROS command line, their rcl types, and the one-line refusals."""
+"""The -p assignments of a ROS command line, their rcl types, the one-line refusals, and the
+warnings about names no declared parameter has."""
 
 import pytest
 
@@ -13,6 +14,7 @@ from hybrid_description.command_line import (
     FileValue,
     ParameterAssignment,
     parameter_assignments,
+    undeclared_names,
     value_kind,
     wrong_type_assignments,
 )
@@ -193,3 +195,42 @@ def test_a_second_params_file_of_another_type_is_found_for_the_nodes_it_names(tm
 )
 def test_a_files_node_key_matches_as_rcl_matches_it(key, node, matches):
     assert FileValue("f.yaml", key, "x", "double", "1.0").applies_to(node) is matches
+
+
+DECLARED = ["autostart", "heartbeat_timeout", "joint_state_rate", "use_sim_time"]
+
+
+def test_a_misspelled_p_name_is_named_with_the_closest_declared_one():
+    argv = ["x", "--ros-args", "-p", "autostrat:=true", "-p", "zzz:=1", "-p", "autostart:=true"]
+    assert undeclared_names(argv, DECLARED, "/epos2_driver") == [
+        "-p autostrat:=true ignored: /epos2_driver has no parameter 'autostrat'; "
+        "did you mean 'autostart'?",
+        "-p zzz:=1 ignored: /epos2_driver has no parameter 'zzz'",
+    ]
+    # for another node of the process (rcl ignores it for this one), or outside --ros-args
+    argv = ["x", "-p", "autostrat:=1", "--ros-args", "-p", "ik_server:autostrat:=1"]
+    assert undeclared_names(argv, DECLARED, "/epos2_driver") == []
+
+
+def test_a_files_names_under_the_nodes_key_are_checked_under_a_wildcard_only_the_close(
+    tmp_path,
+):
+    own = tmp_path / "own.yaml"
+    own.write_text(
+        "/epos2_driver:\n  ros__parameters:\n    heartbeat_timout: 1.0\n    other: 2\n"
+        "ik_server:\n  ros__parameters:\n    heartbeat_timout: 1.0\n"
+    )
+    shared = tmp_path / "shared.yaml"
+    shared.write_text(
+        "/**:\n  ros__parameters:\n    joint_state_rat: 50.0\n    service_qos_depth: 10\n"
+        "    autostart: true\n"
+    )
+    argv = ["x", "--ros-args", "--params-file", str(own), "--params-file", str(shared)]
+    assert undeclared_names(argv, DECLARED, "/epos2_driver") == [
+        f"heartbeat_timout in {own} ignored: /epos2_driver has no parameter "
+        "'heartbeat_timout'; did you mean 'heartbeat_timeout'?",
+        f"other in {own} ignored: /epos2_driver has no parameter 'other'",
+        # service_qos_depth, far from every name of this node, is for another node
+        f"joint_state_rat in {shared} ignored: /epos2_driver has no parameter "
+        "'joint_state_rat'; did you mean 'joint_state_rate'?",
+    ]
