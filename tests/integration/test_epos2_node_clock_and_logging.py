@@ -1,12 +1,14 @@
-"""Steady-time hardware loops and ROS logging, against the installed epos2_driver_sim run as
-``--ros-args -p use_sim_time:=true -p autostart:=true --log-level debug`` with no /clock
-publisher: autostart, joint_states and streaming work; the stamps follow the (stopped) sim
-time; every output line is in the ROS log format (no bare Python logging lines), with debug
-lines for the lifecycle, the SDO configuration writes and the flow control.
+"""Wall time and ROS logging, against the installed epos2_driver_sim run as
+``--ros-args -p autostart:=true --log-level debug``: autostart, joint_states stamped with the
+wall clock, streaming; every output line is in the ROS log format (no bare Python logging
+lines), with debug lines for the lifecycle, the SDO configuration writes and the flow
+control. (use_sim_time is refused: tests/integration/test_sim_time.py; the lines of a healthy
+run at the default level: test_epos2_node_log_lines.py.)
 """
 
 import os
 import re
+import time
 
 import numpy as np
 import pytest
@@ -28,7 +30,7 @@ def ros(tmp_path_factory):
         tmp_path_factory.mktemp("epos2_clock"),
         "epos2_clock_test_client",
         f"clock-{os.getpid()}",
-        ["-p", "use_sim_time:=true", "-p", "autostart:=true", "--log-level", "debug"],
+        ["-p", "autostart:=true", "--log-level", "debug"],
     )
 
 
@@ -40,16 +42,16 @@ def recovered(ros):
     yield
 
 
-def test_use_sim_time_without_clock_still_autostarts_and_publishes(ros):
+def test_autostart_publishes_joint_states_stamped_with_the_wall_clock(ros):
     client, proc = ros
     client.wait_for(lambda: len(client.joint_states) >= 5, 20.0, "joint_states")
     assert client.state() == "active", proc.output()
-    stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in client.joint_states}
-    assert stamps == {(0, 0)}, "stamps follow the node's clock: sim time, no /clock yet"
+    last = client.joint_states[-1].header.stamp
+    assert abs(last.sec + last.nanosec * 1e-9 - time.time()) < 5.0, "system time, not sim time"
     client.wait_for(lambda: client.own_diagnostics(), 10.0, "/diagnostics")
 
 
-def test_use_sim_time_without_clock_still_streams_a_trajectory(ros):
+def test_a_trajectory_streams_and_a_refused_one_is_logged(ros):
     client, proc = ros
     start = client.joint_states[-1].position
     names, t, pos, vel = smooth_move(MOVE_S, 10, home=start)
@@ -89,3 +91,13 @@ def test_every_output_line_is_ros_logging_with_useful_debug_lines(ros):
     assert len(flow) <= MOVE_S / 0.25 + 4, f"{len(flow)} flow lines for a {MOVE_S} s move"
     # a Python logging record of the driver module, through the ROS logger
     assert re.search(r"^\[ERROR\] .* \[epos2_driver\.driver\]: motion REJECTED: ", text, re.M)
+    # the detail behind the one-line events (test_epos2_node_log_lines.py) at debug level
+    for detail in (
+        r"drive 1 \(leg_a\): firmware 0x\w+, encoder 500 lines .* fault reaction",
+        r"CAN bus: frames paced to \d+ % of 1 Mbit/s",
+        r"drive 7 \(tool_roll\): homing with method 35",
+        r"drive 7 \(tool_roll\): homed with method 35 .* in [\d.]+ s, at 0 rad",
+        r"trajectory \d+: 151 points \(0 already past, 1 at the start\) -> \d+ knots over 1.500 s;"
+        r" velocities as given; resampling error leg_a ",
+    ):
+        assert re.search(r"^\[DEBUG\] .* \[epos2_driver\.driver\]: " + detail, text, re.M), detail
