@@ -1,6 +1,6 @@
 """The pure pieces behind the node's ROS behaviour: lifecycle request checks, the standstill
 test and final status of the controlled stop, the bus trace, the logging bridge, the
-diagnostics entries (what ~/recover clears)."""
+diagnostics entries (what ~/recover clears), the second-driver check of the graph."""
 
 import logging
 
@@ -11,6 +11,7 @@ from epos2_driver.controlled_stop import StandstillTracker, final_stop_status
 from epos2_driver.diagnostics import ERROR, OK, drive_entry, driver_entry, since_recover
 from epos2_driver.driver import DriveReport
 from epos2_driver.errors import DriveFault
+from epos2_driver.graph_check import full_name, other_drivers, other_nodes
 from epos2_driver.lifecycle_requests import resolve_transition
 from epos2_driver.log_bridge import RosLogHandler, python_level
 from epos2_driver.master import DriveStatus
@@ -169,3 +170,21 @@ def test_recover_clears_the_emcy_history_and_the_drive_is_ok_again():
     assert lost.level == ERROR and lost.message.startswith("lost: ")
     overall = driver_entry("/r1/epos2_driver", "virtual:x", "active", "", fault)
     assert overall.level == ERROR and overall.name == "/r1/epos2_driver: driver"
+
+
+def test_a_second_driver_is_found_from_the_graph_but_not_a_recorder():
+    own = "/epos2_driver"
+    status, traj = f"{own}/motion_status", f"{own}/joint_trajectory"
+    drivers = {"/other"}  # the nodes that publish a motion status
+    assert other_nodes([own, "/a", own], own) == ["/a", own] and other_nodes(["/a"], own) == ["/a"]
+    alone = other_drivers(own, status, [own], traj, [own, "/bag_record"], drivers.__contains__)
+    assert alone == {}, "a recorder takes the trajectories but is no driver"
+    found = other_drivers(
+        own, status, [own, own, "/bag_play"], traj, [own, own, "/other"], drivers.__contains__
+    )
+    assert found == {
+        own: "a second /epos2_driver is on the graph (another stack in this ROS domain?)",
+        "/bag_play": "/bag_play also publishes /epos2_driver/motion_status: statuses mix",
+        "/other": "another driver, /other, takes /epos2_driver/joint_trajectory too",
+    }
+    assert full_name("epos2_driver", "/") == own and full_name("d", "/r1") == "/r1/d"

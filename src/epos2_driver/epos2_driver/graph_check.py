@@ -65,19 +65,11 @@ def other_drivers(
     found: Dict[str, str] = {}
     for node in other_nodes(status_publishers, own):
         if node == own:
-            found[node] = (
-                f"a second node named {own} publishes {status_topic} (another stack in this "
-                "ROS domain?): motion statuses and trajectories mix"
-            )
+            found[node] = f"a second {own} is on the graph (another stack in this ROS domain?)"
         else:
-            found.setdefault(
-                node, f"{node} also publishes {status_topic}: its statuses mix with this driver's"
-            )
+            found.setdefault(node, f"{node} also publishes {status_topic}: statuses mix")
     for node in other_nodes(trajectory_subscribers, own):
         if node in found or not (node == own or publishes_status(node)):
             continue
-        found[node] = (
-            f"{node} takes {trajectory_topic} too and publishes a motion status: a second "
-            "driver would move on each trajectory"
-        )
+        found[node] = f"another driver, {node}, takes {trajectory_topic} too"
     return found
