@@ -70,7 +70,10 @@ DRIVER_LAYERS = (
     ),
     ("master", ("pacing", "bus", "master")),
     ("device driver", ("controlled_stop", "driver")),
-    ("node helpers", ("diagnostics", "lifecycle_requests", "bus_trace", "log_bridge")),
+    (
+        "node helpers",
+        ("diagnostics", "lifecycle_requests", "bus_trace", "log_bridge", "graph_check"),
+    ),
     ("ROS node", ("driver_node",)),
 )
 

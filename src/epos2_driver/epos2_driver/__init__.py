@@ -55,6 +55,7 @@ Node helpers, what the node needs without rclpy:
 * :mod:`.lifecycle_requests` - a ``~/change_state`` request checked against the current state
 * :mod:`.bus_trace` - debug lines for the frames the master sends
 * :mod:`.log_bridge` - Python ``logging`` records to the node's ROS logger
+* :mod:`.graph_check` - another driver on this driver's topics, from the graph queries
 
 ROS node:
 
