@@ -1725,12 +1725,13 @@ class Epos2Driver:
             return failed
         self.last_stop = ramps
         if ramps.stop_time > 0.0:
-            logger.info(
-                "halt: every axis at rest in %.3f s (limited by %s), decelerations %s rpm/s",
-                ramps.stop_time,
-                self.config.axes[ramps.limited_by].joint if ramps.limited_by is not None else "-",
-                list(ramps.decelerations),
+            limited_by = (
+                self.config.axes[ramps.limited_by].joint if ramps.limited_by is not None else "-"
             )
+            logger.info(
+                "halt: every axis at rest in %.3f s (limited by %s)", ramps.stop_time, limited_by
+            )
+            logger.debug("halt: decelerations %s rpm/s", list(ramps.decelerations))
         timer = threading.Timer(
             ramps.stop_time + RESTORE_DECELERATION_DELAY,
             self._restore_decelerations,
