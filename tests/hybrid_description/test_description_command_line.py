@@ -197,7 +197,7 @@ def test_a_files_node_key_matches_as_rcl_matches_it(key, node, matches):
     assert FileValue("f.yaml", key, "x", "double", "1.0").applies_to(node) is matches
 
 
-DECLARED = ["autostart", "heartbeat_timeout", "joint_state_rate", "use_sim_time"]
+DECLARED = ["autostart", "heartbeat_timeout", "joint_state_rate", "use_sim_time", "settle_timeout"]
 
 
 def test_a_misspelled_p_name_is_named_with_the_closest_declared_one():
@@ -223,14 +223,15 @@ def test_a_files_names_under_the_nodes_key_are_checked_under_a_wildcard_only_the
     shared = tmp_path / "shared.yaml"
     shared.write_text(
         "/**:\n  ros__parameters:\n    joint_state_rat: 50.0\n    service_qos_depth: 10\n"
-        "    autostart: true\n"
+        "    autostart: true\n    status_timeout: 0.5\n"
     )
     argv = ["x", "--ros-args", "--params-file", str(own), "--params-file", str(shared)]
     assert undeclared_names(argv, DECLARED, "/epos2_driver") == [
         f"heartbeat_timout in {own} ignored: /epos2_driver has no parameter "
         "'heartbeat_timout'; did you mean 'heartbeat_timeout'?",
         f"other in {own} ignored: /epos2_driver has no parameter 'other'",
-        # service_qos_depth, far from every name of this node, is for another node
+        # service_qos_depth (far from every name of this node) and status_timeout (0.79 to
+        # settle_timeout) under /**: another node's
         f"joint_state_rat in {shared} ignored: /epos2_driver has no parameter "
         "'joint_state_rat'; did you mean 'joint_state_rate'?",
     ]

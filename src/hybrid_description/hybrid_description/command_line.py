@@ -300,9 +300,16 @@ def wrong_type_assignments(
     return problems
 
 
-def _closest(name: str, declared: Sequence[str]) -> Optional[str]:
+#: difflib similarity from which a name counts as a misspelling of a declared one, in
+#: general and under a parameter file's wildcard key (a file shared by several nodes: the
+#: other nodes' names come up to 0.79 to this node's, e.g. the server's ``status_timeout``,
+#: ``settle_timeout``; a one- or two-letter slip in a name of 12 letters gives 0.85 to 0.96).
+CLOSE, CLOSE_UNDER_WILDCARD = 0.6, 0.85
+
+
+def _closest(name: str, declared: Sequence[str], cutoff: float = CLOSE) -> Optional[str]:
     """The declared name ``name`` is most likely a misspelling of (None: none is close)."""
-    found = difflib.get_close_matches(name, declared, n=1, cutoff=0.6)
+    found = difflib.get_close_matches(name, declared, n=1, cutoff=cutoff)
     return found[0] if found else None
 
 
@@ -318,7 +325,8 @@ def undeclared_names(
     * every ``-p`` assignment for this node (without a node part, or naming this node);
     * every value of a ``--params-file`` under this node's own key (``/epos2_driver``,
       ``epos2_driver``); under a wildcard key (``/**``, ``/robot1/*``), which many nodes
-      share, only a name close to one of this node's (then most likely a misspelling).
+      share, only a name very close to one of this node's (:data:`CLOSE_UNDER_WILDCARD`:
+      then most likely a misspelling, not another node's parameter).
 
     Args:
         argv: the command line (with its ``--ros-args`` sections).
@@ -339,8 +347,9 @@ def undeclared_names(
     for value in file_values(argv):
         if value.name in names or not value.applies_to(fully_qualified_name):
             continue
-        closest = _closest(value.name, names)
-        if "*" in value.node and closest is None:
+        wildcard = "*" in value.node
+        closest = _closest(value.name, names, CLOSE_UNDER_WILDCARD if wildcard else CLOSE)
+        if wildcard and closest is None:
             continue  # most likely for another node sharing the file
         lines.append(line(f"{value.name} in {value.path}", value.name, closest))
     for a in parameter_assignments(argv):
