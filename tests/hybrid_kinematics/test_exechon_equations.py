@@ -12,7 +12,8 @@ from hybrid_kinematics import WORKING_MODES, ForwardKinematicsError, Unreachable
 from hybrid_kinematics.workspace import platform_workspace
 
 ROBOT = load_robot()
-EX = ROBOT.exechon
+#: The paper's mechanism: strokes are the joint limits of robot.yaml (0.240..0.390 m).
+EX = ROBOT.with_limits(drive_counts=False).exechon
 
 
 def random_platforms(n, seed=0):
@@ -106,7 +107,7 @@ def test_eq1_5_corrected_s_alpha_with_nonzero_h_x():
     from hybrid_kinematics import ExechonModule
 
     g = dataclasses.replace(ROBOT.geometry, h_x=0.04)
-    ex = ExechonModule(g, ROBOT.lower[:3], ROBOT.upper[:3], ROBOT.description.passive_limits)
+    ex = ExechonModule(g, ROBOT.joint_limits[:3], ROBOT.description.passive_limits)
     worst_printed = 0.0
     for alpha, beta, h in random_platforms(500, seed=7):
         S = ex.wrist_centre(alpha, beta, h)
@@ -204,9 +205,24 @@ def test_eq22_23_passive_limit_violation_named_with_value():
 def test_stroke_violation_message_format():
     violations = EX.check_limits((math.pi / 2, 0.0, 0.40))
     texts = [str(v) for v in violations]
-    assert "leg_a stroke 0.400 m > 0.390 m" in texts
-    assert "leg_c stroke 0.400 m > 0.390 m" in texts
+    assert "leg_a = 0.4 m above its upper limit 0.39 m (joint limit)" in texts
+    assert "leg_c = 0.4 m above its upper limit 0.39 m (joint limit)" in texts
     assert violations[0].excess == pytest.approx(0.40 - 0.39, abs=1e-12)
+    assert violations[0].source == "joint limit"
+
+
+def test_robot_strokes_end_at_the_drive_count_limits():
+    # The robot's own module (effective limits): legs A and C end at 0.339222 m, where the
+    # drives' count limit -350000 qc is (0.242 + 350000 * 0.005 / 18000); leg_b (0.352 m
+    # here) at 0.340722 m (its zero is 0.2435 m).
+    violations = ROBOT.exechon.check_limits((math.pi / 2, 0.0, 0.34))
+    assert [v.name for v in violations] == ["leg_a", "leg_b", "leg_c"]
+    assert violations[1].bound == pytest.approx(0.2435 + 350000 * 0.005 / 18000, abs=1e-15)
+    assert str(violations[0]) == (
+        "leg_a = 0.34 m above its upper limit 0.339222 m (drive counts: -350000 qc)"
+    )
+    assert violations[0].source == "drive counts: -350000 qc"
+    assert violations[0].bound == pytest.approx(0.242 + 350000 * 0.005 / 18000, abs=1e-15)
 
 
 def test_batch_functions_match_scalar():

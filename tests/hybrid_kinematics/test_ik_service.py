@@ -76,9 +76,35 @@ def test_ik_home(ros):
     assert 0.0 < res.inverse_condition <= 1.0
 
 
+def _pose_needing_leg_a(leg_a):
+    """tool0 at the home orientation, moved along y until the mechanism's leg_a is ``leg_a``."""
+    home = ROBOT.forward(ROBOT.home_joints)
+    mech = ROBOT.with_limits(drive_counts=False)
+    lo, hi = 0.0, 0.2
+    for _ in range(60):
+        T = home.copy()
+        T[1, 3] += 0.5 * (lo + hi)
+        lo, hi = (
+            (0.5 * (lo + hi), hi) if mech.inverse(T).joints[0] < leg_a else (lo, 0.5 * (lo + hi))
+        )
+    return T
+
+
+def test_ik_refuses_a_pose_beyond_the_drive_counts(ros):
+    """leg_a = 0.343 m is inside the 0.390 m joint limit but beyond its drive's -350000 qc."""
+    node, ik, _, server = ros
+    res = call(node, ik, pose_request(_pose_needing_leg_a(0.343)))
+    assert res.error_code == ComputeIK.Response.NO_IK_SOLUTION, res.message
+    assert res.message == (
+        "pose outside the robot's limits: "
+        "leg_a = 0.343 m above its upper limit 0.339222 m (drive counts: -350000 qc)"
+    )
+    assert server.alive()
+
+
 def test_ik_then_fk_round_trip(ros):
     node, ik, fk, _ = ros
-    q = np.array([*ROBOT.exechon.leg_lengths(1.8, -0.2, 0.33), 0.4, -0.7, 0.3, 0.5])
+    q = np.array([*ROBOT.exechon.leg_lengths(1.8, -0.2, 0.32), 0.4, -0.7, 0.3, 0.5])
     T = ROBOT.forward(q)
     req = pose_request(T, tool_roll=0.5)
     req.seed = joint_state(JOINT_NAMES, q)
@@ -94,10 +120,10 @@ def test_ik_then_fk_round_trip(ros):
     o = out.tool_pose.pose.orientation
     assert np.allclose([pos.x, pos.y, pos.z], T[:3, 3], atol=1e-9)
     assert np.allclose(quaternion_to_matrix(o.x, o.y, o.z, o.w), T[:3, :3], atol=1e-9)
-    assert np.allclose(out.platform, [1.8, -0.2, 0.33], atol=1e-9)
+    assert np.allclose(out.platform, [1.8, -0.2, 0.32], atol=1e-9)
     pp = out.platform_pose.pose.position
     assert np.allclose(
-        [pp.x, pp.y, pp.z], ROBOT.exechon.platform_origin(1.8, -0.2, 0.33), atol=1e-9
+        [pp.x, pp.y, pp.z], ROBOT.exechon.platform_origin(1.8, -0.2, 0.32), atol=1e-9
     )
 
 
@@ -198,7 +224,7 @@ def _bad_ik_requests():
     case(
         "outside_workspace",
         R.NO_IK_SOLUTION,
-        "leg_a stroke 0.420 m > 0.390 m",
+        "leg_a = 0.42 m above its upper limit 0.339222 m (drive counts: -350000 qc)",
         lambda r: setattr(r.pose_stamped.pose.position, "z", float(T[2, 3]) + 0.12),
     )
     case(
@@ -299,7 +325,9 @@ def test_fk_outside_limits_reports_limits_but_fills_poses(ros):
     req.joint_state = joint_state(JOINT_NAMES, q)
     res = call(node, fk, req)
     assert res.error_code == ComputeFK.Response.JOINT_LIMITS_VIOLATED
-    assert "wrist_2 0.300 rad" in res.message
+    assert "wrist_2 = 0.3 rad above its upper limit 0.0076699 rad (drive counts: 2000 qc)" in (
+        res.message
+    )
     p = res.tool_pose.pose.position
     assert np.allclose([p.x, p.y, p.z], ROBOT.forward(q)[:3, 3], atol=1e-9)
 

@@ -71,10 +71,11 @@ def test_wrist_branch_nearest_seed(robot):
     # The other branch: theta1 + pi, -theta2, theta3 - pi -> (3.44, 0.05, -2.94): outside limits.
     sol = robot.inverse(T, tool_roll=0.0, seed=q)
     assert sol.wrist_branch == 2 and np.allclose(sol.joints, q, atol=1e-12)
-    # A pose whose two branches are both inside the limits: the nearer one wins.
-    q2 = np.array([*robot.home_joints[:3], 1.0, 0.05, 1.5, 0.0])
+    # A pose whose two branches are both inside the limits (wrist_2 within +-0.0077 rad, its
+    # drive's upper count limit): the nearer one wins.
+    q2 = np.array([*robot.home_joints[:3], 1.0, 0.005, 1.5, 0.0])
     T2 = robot.forward(q2)
-    other = np.array([*q2[:3], 1.0 - math.pi, -0.05, 1.5 - math.pi, 0.0])
+    other = np.array([*q2[:3], 1.0 - math.pi, -0.005, 1.5 - math.pi, 0.0])
     assert np.abs(robot.forward(other) - T2).max() < 1e-12
     assert np.allclose(robot.inverse(T2, seed=q2).joints, q2, atol=1e-12)
     assert np.allclose(robot.inverse(T2, seed=other).joints, other, atol=1e-12)
@@ -103,25 +104,77 @@ def test_singular_wrist_keeps_theta1(robot):
 def test_unreachable_stroke_names_limit_and_value(robot):
     q = robot.home_joints.copy()
     T = robot.forward(q)
-    T[2, 3] += 0.12  # lift the tool 12 cm: legs past their 0.390 m stroke
+    T[2, 3] += 0.12  # lift the tool 12 cm: legs past their 0.390 m joint limit
     with pytest.raises(UnreachableError) as info:
         robot.inverse(T)
     msg = str(info.value)
     assert isinstance(info.value, ValueError)
-    assert "leg_a stroke 0.420 m > 0.390 m" in msg and "leg_c stroke 0.420 m > 0.390 m" in msg
-    assert {v.name for v in info.value.violations} >= {
-        "leg_a stroke",
-        "leg_b stroke",
-        "leg_c stroke",
-    }
+    assert "leg_a = 0.42 m above its upper limit 0.339222 m (drive counts: -350000 qc)" in msg
+    assert "leg_c = 0.42 m above its upper limit 0.339222 m (drive counts: -350000 qc)" in msg
+    assert {v.name for v in info.value.violations} >= {"leg_a", "leg_b", "leg_c"}
+    # The paper's mechanism (joint limits alone) names the joint limit instead.
+    with pytest.raises(UnreachableError) as info:
+        robot.with_limits(drive_counts=False).inverse(T)
+    assert "leg_a = 0.42 m above its upper limit 0.39 m (joint limit)" in str(info.value)
+
+
+def _pose_of_leg_a(robot, leg_a):
+    """tool0 at the home orientation, moved along y until leg_a is ``leg_a`` (bisection)."""
+    home = robot.forward(robot.home_joints)
+    mech = robot.with_limits(drive_counts=False)
+    lo, hi = 0.0, 0.2
+    for _ in range(60):
+        T = home.copy()
+        T[1, 3] += 0.5 * (lo + hi)
+        if mech.inverse(T).joints[0] < leg_a:
+            lo = 0.5 * (lo + hi)
+        else:
+            hi = 0.5 * (lo + hi)
+    return T
+
+
+def test_inverse_refuses_what_the_drives_refuse(robot):
+    """A pose needing leg_a = 0.343 m: inside the 0.390 m joint limit, beyond the drive counts.
+
+    leg_a's drive ends at -350000 qc = 0.242 + 350000 * 0.005 / (2000 * 9) = 0.339222 m.
+    """
+    T = _pose_of_leg_a(robot, 0.343)
+    assert robot.with_limits(drive_counts=False).inverse(T).joints[0] == pytest.approx(0.343)
+    with pytest.raises(UnreachableError) as info:
+        robot.inverse(T)
+    assert str(info.value) == (
+        "pose outside the robot's limits: "
+        "leg_a = 0.343 m above its upper limit 0.339222 m (drive counts: -350000 qc)"
+    )
+    (v,) = info.value.violations
+    assert (v.name, v.source) == ("leg_a", "drive counts: -350000 qc")
+    # The batch inverse refuses the same pose, and accepts it for the mechanism.
+    _, ok = robot.inverse_many(T[None], 0.0)
+    _, ok_mech = robot.with_limits(drive_counts=False).inverse_many(T[None], 0.0)
+    assert not ok[0] and ok_mech[0]
+
+
+def test_inverse_refuses_wrist_2_beyond_its_drive_counts(robot):
+    # wrist_2 = 0.038 rad: inside its 0.10 rad joint limit, beyond its drive's upper count
+    # limit 2000 qc = 2000 * 2 pi / (16384 * 100) = 0.0076699 rad.
+    q = np.array([*robot.home_joints[:3], 0.3, 0.038, 0.2, 0.0])
+    T = robot.forward(q)
+    assert np.allclose(robot.with_limits(drive_counts=False).inverse(T, seed=q).joints, q)
+    with pytest.raises(UnreachableError) as info:
+        robot.inverse(T, seed=q)
+    assert "wrist_2 = 0.038 rad above its upper limit 0.0076699 rad (drive counts: 2000 qc)" in (
+        str(info.value)
+    )
 
 
 def test_unreachable_wrist_and_tool_roll_named(robot):
     q = np.array([*robot.home_joints[:3], 0.0, -0.5, 2.5, 0.0])  # wrist_3 beyond 2.0 rad
     T = robot.forward(q)
-    with pytest.raises(UnreachableError, match=r"wrist_3 2\.500 rad \(143\.2 deg\) > 2\.000 rad"):
+    with pytest.raises(
+        UnreachableError, match=r"wrist_3 = 2\.5 rad above its upper limit 2 rad \(joint limit\)"
+    ):
         robot.inverse(T, seed=q)
-    with pytest.raises(UnreachableError, match="tool_roll 3.500 rad"):
+    with pytest.raises(UnreachableError, match="tool_roll = 3.5 rad above its upper limit"):
         robot.inverse(robot.forward(robot.home_joints), tool_roll=3.5)
 
 

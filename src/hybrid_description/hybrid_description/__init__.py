@@ -2,9 +2,13 @@
 
 What is here:
 
-* :class:`RobotDescription` and its parts (:class:`Geometry`, :class:`JointLimits` with
-  :class:`JointLimit` per joint, :class:`PassiveLimits`, :class:`Actuator` with the joint
+* :class:`RobotDescription` and its parts (:class:`Geometry`, :class:`JointLimits` (the
+  joint limits of robot.yaml), :class:`PassiveLimits`, :class:`Actuator` with the joint
   value <-> counts and velocity <-> rpm formulas, :class:`HomePose`), and
+  :attr:`RobotDescription.joint_limits`, the **effective** limits every package checks: a
+  :class:`JointLimit` per joint, the joint limits cut to the drives' count limits, each
+  position bound with its source (:data:`JOINT_LIMIT` or :data:`DRIVE_COUNTS`, computed by
+  :func:`effective_joint_limits`; :meth:`JointLimit.violation` words a value outside), and
   :data:`JOINT_NAMES` / :data:`JOINT_COUNT`, the joint order of every joint vector;
 * loading: :func:`load_description` (a robot.yaml, default :func:`default_description_path`),
   :func:`read_parameters` / :func:`flatten_parameters` (ROS 2 parameter files) and
@@ -30,6 +34,8 @@ parameters; imports rclpy and rcl_interfaces), :mod:`hybrid_description.command_
 """
 
 from .description import (
+    DRIVE_COUNTS,
+    JOINT_LIMIT,
     JOINT_NAMES,
     Actuator,
     Geometry,
@@ -41,6 +47,7 @@ from .description import (
     check_value,
     default_description_path,
     description_from_parameters,
+    effective_joint_limits,
     flatten_parameters,
     load_description,
     read_parameters,
@@ -55,7 +62,9 @@ from .parameters import (
 )
 
 __all__ = [
+    "DRIVE_COUNTS",
     "JOINT_COUNT",
+    "JOINT_LIMIT",
     "JOINT_NAMES",
     "PARAMETER_SPECS",
     "Actuator",
@@ -72,6 +81,7 @@ __all__ = [
     "check_value",
     "default_description_path",
     "description_from_parameters",
+    "effective_joint_limits",
     "flatten_parameters",
     "load_description",
     "node_parameter",

@@ -12,6 +12,13 @@ Vocabulary (Sagar, Ramadoss, Zoppi, IDETC 2023; Zoppi et al., DETC2010-28668):
 * the platform pose is parametrised by alpha (rotation of the plane of legs A and C about j_b),
   beta (rotation about the platform axis i) and h (distance of P along the platform normal k).
 * the working mode (delta1, delta2) picks one of the four solutions of the closed-form inverse.
+
+Position limits. ``limits.position_lower/upper`` are the joint limits of the mechanism; each
+drive also refuses positions outside its count limits ``actuators.count_lower/upper``. The
+**effective** position limits, the ones every package checks, are the intersection of the two,
+computed once here (:func:`effective_joint_limits`, :attr:`RobotDescription.joint_limits`);
+each bound says where it comes from (``joint limit`` or ``drive counts: <qc> qc``) and
+:meth:`JointLimit.violation` words a value outside it the same way for every package.
 """
 
 from __future__ import annotations
@@ -19,8 +26,9 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from .errors import DescriptionError
 from .parameters import JOINT_COUNT, PARAMETER_SPECS, SPEC_BY_NAME, ParameterSpec
@@ -34,6 +42,9 @@ __all__ = [
     "RobotDescription",
     "JOINT_NAMES",
     "JointLimit",
+    "JOINT_LIMIT",
+    "DRIVE_COUNTS",
+    "effective_joint_limits",
     "default_description_path",
     "load_description",
     "read_parameters",
@@ -82,6 +93,12 @@ class Geometry:
     theta_tool: float
 
 
+#: Source of a position bound set by ``limits.position_lower/upper`` (the mechanism).
+JOINT_LIMIT = "joint limit"
+#: Source of a position bound set by a drive's ``actuators.count_lower/upper``.
+DRIVE_COUNTS = "drive counts"
+
+
 @dataclass(frozen=True)
 class JointLimit:
     """The limits of one joint (SI: m, m/s, m/s^2 for a leg; rad, rad/s, rad/s^2 otherwise).
@@ -91,6 +108,9 @@ class JointLimit:
         lower, upper: position range.
         velocity: largest speed magnitude (> 0).
         acceleration: largest acceleration magnitude (> 0).
+        unit: ``"m"`` (a leg) or ``"rad"``.
+        lower_source, upper_source: where each position bound comes from: ``"joint limit"``
+            or ``"drive counts: <count limit> qc"``.
     """
 
     name: str
@@ -98,17 +118,47 @@ class JointLimit:
     upper: float
     velocity: float
     acceleration: float
+    unit: str = "m"
+    lower_source: str = JOINT_LIMIT
+    upper_source: str = JOINT_LIMIT
 
     def contains(self, position: float, tolerance: float = 0.0) -> bool:
         """True if ``lower - tolerance <= position <= upper + tolerance``."""
         return self.lower - tolerance <= position <= self.upper + tolerance
+
+    def describe(self, position: float, label: Optional[str] = None) -> str:
+        """A position outside the range in words, naming the bound passed and its source.
+
+        ``leg_a = 0.343 m above its upper limit 0.339222 m (drive counts: -350000 qc)``;
+        ``label`` replaces the leading ``"leg_a ="`` (e.g. ``"position"``). A position
+        inside the range is described against the nearer bound.
+        """
+        head = f"{self.name} =" if label is None else label
+        value = float(position)
+        if value > self.upper or (value >= self.lower and self.upper - value < value - self.lower):
+            side, bound, source = "above its upper", self.upper, self.upper_source
+        else:
+            side, bound, source = "below its lower", self.lower, self.lower_source
+        return f"{head} {value:.6g} {self.unit} {side} limit {bound:.6g} {self.unit} ({source})"
+
+    def violation(
+        self, position: float, tolerance: float = 0.0, label: Optional[str] = None
+    ) -> Optional[str]:
+        """None if ``position`` is inside the range (within ``tolerance``), else :meth:`describe`.
+
+        NaN is outside.
+        """
+        if self.contains(position, tolerance):
+            return None
+        return self.describe(position, label)
 
 
 @dataclass(frozen=True)
 class JointLimits:
     """Position, velocity and acceleration limits of the robot, each a 7-tuple in joint order.
 
-    ``joint(i)`` gives one joint's limits as a :class:`JointLimit`.
+    These are the joint limits of robot.yaml (``limits.*``). ``joint(i)`` gives one joint's
+    limits as a :class:`JointLimit`.
     """
 
     lower: Tuple[float, ...]
@@ -117,13 +167,18 @@ class JointLimits:
     acceleration: Tuple[float, ...]
 
     def joint(self, index: int, name: str = "") -> JointLimit:
-        """The limits of joint ``index`` (named ``name``, default its conventions' name)."""
+        """The limits of joint ``index`` (named ``name``, default its conventions' name).
+
+        These are the joint limits alone, both bounds of source ``"joint limit"``; the
+        limits every package checks are :attr:`RobotDescription.joint_limits`.
+        """
         return JointLimit(
             name or JOINT_NAMES[index],
             self.lower[index],
             self.upper[index],
             self.velocity[index],
             self.acceleration[index],
+            "m" if index < 3 else "rad",
         )
 
 
@@ -226,10 +281,70 @@ class RobotDescription:
     characteristic_length: float
     source: str = "<parameters>"
 
-    @property
+    @cached_property
     def joint_limits(self) -> Tuple[JointLimit, ...]:
-        """The limits of every joint, in joint order."""
+        """The effective limits of every joint, in joint order (:func:`effective_joint_limits`).
+
+        The position range of each joint is its joint limits cut to what its drive's count
+        limits allow; velocity and acceleration are the joint limits'. Every package checks
+        these: the inverse kinematics, the planner, the driver.
+        """
+        return effective_joint_limits(self.joint_names, self.limits, self.actuators)
+
+    @property
+    def mechanism_limits(self) -> Tuple[JointLimit, ...]:
+        """The joint limits alone (``limits.*``), without the drives' count limits.
+
+        The mechanism of the paper: the workspace's ``strokes`` constraint sets use them.
+        """
         return tuple(self.limits.joint(i, name) for i, name in enumerate(self.joint_names))
+
+
+def effective_joint_limits(
+    names: Sequence[str], limits: JointLimits, actuators: Sequence[Actuator]
+) -> Tuple[JointLimit, ...]:
+    """Joint limits intersected with what the drives' count limits allow, bound by bound.
+
+    A drive's count limits [count_lower, count_upper] are the joint range between
+    ``Actuator.from_counts`` of each (in either order: ``direction`` may be -1). Each position
+    bound is the tighter of the joint limit and that, with its source: ``"joint limit"`` or
+    ``"drive counts: <qc> qc"`` (the count limit that sets it). On a tie the joint limit is
+    named. The range may come out empty; :func:`description_from_parameters` refuses that.
+
+    Args:
+        names: the joint names, in joint order.
+        limits: the joint limits (``limits.*``).
+        actuators: the drives, in joint order.
+    """
+    out = []
+    for i, (name, a) in enumerate(zip(names, actuators)):
+        base = limits.joint(i, name)
+        ends = sorted(
+            (
+                (a.from_counts(a.count_lower), a.count_lower),
+                (a.from_counts(a.count_upper), a.count_upper),
+            )
+        )
+        (low_q, low_qc), (high_q, high_qc) = ends
+        lower, lower_source = base.lower, JOINT_LIMIT
+        if low_q > base.lower:
+            lower, lower_source = low_q, f"{DRIVE_COUNTS}: {low_qc} qc"
+        upper, upper_source = base.upper, JOINT_LIMIT
+        if high_q < base.upper:
+            upper, upper_source = high_q, f"{DRIVE_COUNTS}: {high_qc} qc"
+        out.append(
+            JointLimit(
+                name,
+                lower,
+                upper,
+                base.velocity,
+                base.acceleration,
+                base.unit,
+                lower_source,
+                upper_source,
+            )
+        )
+    return tuple(out)
 
 
 def default_description_path() -> Path:
@@ -443,6 +558,18 @@ def description_from_parameters(
         )
         for i in range(JOINT_COUNT)
     )
+    for lim in effective_joint_limits(names, limits, actuators):
+        if lim.lower >= lim.upper:
+            i = names.index(lim.name)
+            a = actuators[i]
+            problems.append(
+                f"actuators.count_lower[{i}] = {a.count_lower} and actuators.count_upper[{i}] = "
+                f"{a.count_upper} allow {lim.name} only outside its joint limits "
+                f"[{limits.lower[i]}, {limits.upper[i]}] {lim.unit}: its effective range "
+                f"[{lim.lower:.6g}, {lim.upper:.6g}] is empty"
+            )
+    if problems:
+        raise DescriptionError(problems, source)
     home = HomePose(
         platform=values["home.platform"],
         wrist=values["home.wrist"],

@@ -39,11 +39,11 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple, Union, cas
 
 import numpy as np
 
-from hybrid_description import JOINT_NAMES, Geometry, PassiveLimits
+from hybrid_description import JOINT_NAMES, Geometry, JointLimit, PassiveLimits
 
 from .errors import ForwardKinematicsError, InvalidJointsError, UnreachableError
 from .linalg3 import solve3
-from .violations import LIMIT_TOLERANCE, LimitViolation, check_range
+from .violations import LIMIT_TOLERANCE, LimitViolation, check_joint, check_range
 
 __all__ = [
     "FloatVector",
@@ -117,8 +117,9 @@ class ExechonModule:
 
     Args:
         geometry: the description's geometry (only the parallel part and h_x, h_z are used).
-        stroke_lower: (3,) lower leg stroke limits, m.
-        stroke_upper: (3,) upper leg stroke limits, m.
+        strokes: the limits of leg_a, leg_b, leg_c (m): the description's effective
+            ``joint_limits[:3]`` for the robot, ``mechanism_limits[:3]`` for the paper's
+            mechanism; their sources word the violations.
         passive: passive joint limits.
         working_mode: default (delta1, delta2).
 
@@ -128,6 +129,7 @@ class ExechonModule:
         p: (p_a, p_b, p_c), the platform joint offsets, m.
         h_x: the wrist centre offset along i, m.
         h_z: the wrist centre offset along k, m.
+        strokes: the three legs' limits, as given.
         stroke_lower: (3,) lower leg stroke limits, m.
         stroke_upper: (3,) upper leg stroke limits, m.
         passive: passive joint limits.
@@ -137,8 +139,7 @@ class ExechonModule:
     def __init__(
         self,
         geometry: Geometry,
-        stroke_lower: Sequence[float],
-        stroke_upper: Sequence[float],
+        strokes: Sequence[JointLimit],
         passive: PassiveLimits,
         working_mode: Tuple[int, int] = (1, 1),
     ) -> None:
@@ -148,17 +149,20 @@ class ExechonModule:
         self.p = (g.p_a, g.p_b, g.p_c)
         self.h_x = g.h_x
         self.h_z = g.h_z
-        self.stroke_lower = tuple(float(v) for v in stroke_lower)
-        self.stroke_upper = tuple(float(v) for v in stroke_upper)
+        if tuple(lim.name for lim in strokes) != _LEGS:
+            raise ValueError(
+                f"strokes must be the limits of {_LEGS}, got {[x.name for x in strokes]}"
+            )
+        self.strokes: Tuple[JointLimit, ...] = tuple(strokes)
+        self.stroke_lower = tuple(float(lim.lower) for lim in strokes)
+        self.stroke_upper = tuple(float(lim.upper) for lim in strokes)
         self.passive = passive
         self.working_mode = (int(working_mode[0]), int(working_mode[1]))
         # (gamma_x, gamma_y) limits of legs A, B, C: A and C share theirs.
         ac = (passive.leg_ac_gamma_x, passive.leg_ac_gamma_y)
         self._gamma_limits = (ac, (passive.leg_b_gamma_x, passive.leg_b_gamma_y), ac)
-        # Every limit of check_limits as (name, lower, upper, unit), in its order.
-        strokes = zip(_LEGS, self.stroke_lower, self.stroke_upper)
+        # Every limit of check_limits after the strokes as (name, lower, upper, unit).
         self._limit_table: Tuple[Tuple[str, float, float, str], ...] = (
-            *((f"{leg} stroke", lo, hi, "m") for leg, lo, hi in strokes),
             *(
                 (f"{leg} gamma_{axis}", lim[0], lim[1], "rad")
                 for leg, limits in zip(_LEGS, self._gamma_limits)
@@ -564,8 +568,9 @@ class ExechonModule:
         # OP_z = a j_z + h k_z
         sa, ca, sb, cb = math.sin(alpha), math.cos(alpha), math.sin(beta), math.cos(beta)
         z = -ca * self.d[1] * sb * sb * sa + h * cb * sa
-        values = (q[0], q[1], q[2], gx[0], gy[0], gx[1], gy[1], gx[2], gy[2], z)
-        found = [
+        values = (gx[0], gy[0], gx[1], gy[1], gx[2], gy[2], z)
+        found = [check_joint(lim, float(value)) for lim, value in zip(self.strokes, q)]
+        found += [
             check_range(name, value, lower, upper, unit)
             for (name, lower, upper, unit), value in zip(self._limit_table, values)
         ]

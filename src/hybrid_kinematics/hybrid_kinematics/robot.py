@@ -32,7 +32,13 @@ from typing import Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-from hybrid_description import JOINT_COUNT, JOINT_NAMES, RobotDescription, load_description
+from hybrid_description import (
+    JOINT_COUNT,
+    JOINT_NAMES,
+    JointLimit,
+    RobotDescription,
+    load_description,
+)
 from hybrid_description.urdf import PASSIVE_JOINTS
 
 from . import jacobian as _jac
@@ -46,7 +52,7 @@ from .rotations import (
     transform,
     zyz_to_matrix,
 )
-from .violations import LIMIT_TOLERANCE, LimitViolation, check_range
+from .violations import LIMIT_TOLERANCE, LimitViolation, check_joint
 from .wrist import SINGULAR_TOLERANCE, solve_wrist, zyz_branches
 
 __all__ = ["BatchIK", "HybridRobot", "IKSolution", "load_robot", "TOOL_ROLL_SAMPLES"]
@@ -142,13 +148,21 @@ class HybridRobot:
 
     Args:
         description: the robot description.
+        drive_counts: True (the default): the joints are limited by the description's
+            effective limits (:attr:`~hybrid_description.RobotDescription.joint_limits`, the
+            joint limits cut to the drives' count limits), as the robot is commissioned.
+            False: by the joint limits alone (the paper's mechanism; the workspace's
+            ``strokes`` constraint sets, :meth:`with_limits`).
 
     Attributes:
         description: the description given.
         geometry: its geometry.
         joint_names: the seven joint names, in joint order.
-        lower: (7,) lower joint limits.
-        upper: (7,) upper joint limits.
+        joint_limits: (7,) :class:`~hybrid_description.JointLimit` the inverse kinematics
+            and every limit check use (see ``drive_counts``).
+        drive_counts: as given.
+        lower: (7,) lower position limits of ``joint_limits``.
+        upper: (7,) upper position limits of ``joint_limits``.
         working_mode: the description's (delta1, delta2).
         exechon: the parallel module.
         characteristic_length: L (m) of the singularity measure.
@@ -159,19 +173,23 @@ class HybridRobot:
         home_joints: (7,) joints of the home pose.
     """
 
-    def __init__(self, description: RobotDescription) -> None:
+    def __init__(self, description: RobotDescription, drive_counts: bool = True) -> None:
         self.description = description
         g = description.geometry
         self.geometry = g
         self.joint_names = tuple(description.joint_names)
-        self.lower = np.array(description.limits.lower, dtype=float)
-        self.upper = np.array(description.limits.upper, dtype=float)
-        self._lower = tuple(description.limits.lower)
-        self._upper = tuple(description.limits.upper)
+        self.drive_counts = bool(drive_counts)
+        self.joint_limits: Tuple[JointLimit, ...] = (
+            description.joint_limits if self.drive_counts else description.mechanism_limits
+        )
+        self._lower = tuple(lim.lower for lim in self.joint_limits)
+        self._upper = tuple(lim.upper for lim in self.joint_limits)
+        self.lower = np.array(self._lower, dtype=float)
+        self.upper = np.array(self._upper, dtype=float)
         mode = description.working_mode
         self.working_mode: Tuple[int, int] = (int(mode[0]), int(mode[1]))
         self.exechon = ExechonModule(
-            g, self._lower[:3], self._upper[:3], description.passive_limits, self.working_mode
+            g, self.joint_limits[:3], description.passive_limits, self.working_mode
         )
         self.characteristic_length = description.characteristic_length
         # ^E H_W and its inverse (fixed): S sits at (e_x^S, 0, e_z^S) in E, W is rotated by
@@ -189,6 +207,19 @@ class HybridRobot:
         legs = self.exechon.leg_lengths(*home.platform)
         self.home_joints = np.array([*legs, *home.wrist, home.tool_roll], dtype=float)
         self._reachability_grids: Dict[Tuple[object, float], object] = {}
+        self._other_limits: Optional[HybridRobot] = None
+
+    def with_limits(self, drive_counts: bool) -> "HybridRobot":
+        """This robot limited by the effective limits (True) or the joint limits alone (False).
+
+        Itself when it already is; the other one is built once and kept. The workspace's
+        constraint sets pick theirs with it (``+counts``: True; the paper's sets: False).
+        """
+        if bool(drive_counts) == self.drive_counts:
+            return self
+        if self._other_limits is None:
+            self._other_limits = HybridRobot(self.description, drive_counts=not self.drive_counts)
+        return self._other_limits
 
     # ------------------------------------------------------------------ forward
     def _check_joints(self, joints: npt.ArrayLike) -> np.ndarray:
@@ -395,10 +426,7 @@ class HybridRobot:
     # ------------------------------------------------------------------ limits
     def _serial_violations(self, values: Sequence[float]) -> List[LimitViolation]:
         """The violated limits of the serial joints, given as (wrist_1..3, tool_roll)."""
-        found = [
-            check_range(JOINT_NAMES[n], value, self._lower[n], self._upper[n], "rad")
-            for n, value in zip(_SERIAL, values)
-        ]
+        found = [check_joint(self.joint_limits[n], value) for n, value in zip(_SERIAL, values)]
         return [v for v in found if v is not None]
 
     def check_limits(
@@ -678,7 +706,9 @@ class HybridRobot:
             points: (N, 3) (or one (3,)) positions in base_link, m.
             point: ``"P"`` (platform origin), ``"S"`` (wrist centre) or ``"tool0"``.
             constraints: ``"strokes"``, ``"strokes+passive"`` or ``"strokes+passive+box"``
-                (see :mod:`hybrid_kinematics.workspace_limits`).
+                (the paper's mechanism, joint limits alone), or one of them with
+                ``"+counts"`` (the strokes and wrist cut to the drives' count limits, what
+                :meth:`inverse` allows); see :mod:`hybrid_kinematics.workspace_limits`.
             tool_rotation: for tool0, the 3x3 tool orientation in base_link (default: the
                 home pose's).
             tool_roll: for tool0, the tool_roll (rad).

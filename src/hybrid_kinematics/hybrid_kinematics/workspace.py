@@ -173,10 +173,12 @@ class _PointModel:
     """
 
     def __init__(self, robot: Any, spec: WorkspaceSpec) -> None:
-        self.robot = robot
         self.spec = spec
-        self.exechon: ExechonModule = robot.exechon
         self.cs: ConstraintSet = constraint_set(spec.constraints)
+        # The robot limited as the set says: the drives' count limits or the mechanism alone.
+        robot = robot.with_limits(drive_counts=self.cs.counts)
+        self.robot = robot
+        self.exechon: ExechonModule = robot.exechon
         self.L = float(robot.characteristic_length)
         g = robot.geometry
         self.shift = np.zeros(3)

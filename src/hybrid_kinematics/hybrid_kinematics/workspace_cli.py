@@ -86,6 +86,9 @@ def robot_hash(robot: HybridRobot) -> str:
         "working_mode": list(d.working_mode),
         "lower": list(d.limits.lower),
         "upper": list(d.limits.upper),
+        # the effective limits (the +counts sets)
+        "effective_lower": [lim.lower for lim in d.joint_limits],
+        "effective_upper": [lim.upper for lim in d.joint_limits],
         "passive": dataclasses.asdict(d.passive_limits),
         "home": dataclasses.asdict(d.home),
         "characteristic_length": d.characteristic_length,
@@ -254,7 +257,11 @@ def _parser() -> argparse.ArgumentParser:
         choices=CONSTRAINT_SETS,
         default=DEFAULT_CONSTRAINTS,
         metavar="NAME",
-        help=f"one of {', '.join(CONSTRAINT_SETS)} (default: %(default)s)",
+        help=(
+            f"one of {', '.join(CONSTRAINT_SETS)}; the sets without +counts are the paper's "
+            "mechanism (joint limits of robot.yaml), +counts cuts the legs and the wrist to "
+            "the drives' count limits, the robot as commissioned (default: %(default)s)"
+        ),
     )
     p.add_argument(
         "--method",

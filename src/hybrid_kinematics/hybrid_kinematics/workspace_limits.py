@@ -20,6 +20,14 @@ The constraint sets (:data:`CONSTRAINT_SETS`):
     plus the alpha/beta box of the paper's Fig. 6b, alpha in [pi/3, 2 pi/3] and beta in
     [-pi/6, pi/6] rad (1.0472..2.0944 and -0.5236..0.5236).
 
+These three are the paper's mechanism: the strokes (and, for tool0, the wrist limits) are the
+description's joint limits alone (``limits.*``, :attr:`RobotDescription.mechanism_limits`).
+Each has a ``+counts`` variant (``strokes+counts``, ``strokes+passive+counts``,
+``strokes+passive+box+counts``): the same constraints with the strokes and wrist limits cut to
+what the drives' count limits allow (the description's effective limits,
+:attr:`RobotDescription.joint_limits`), the robot as commissioned, whose limits the inverse
+kinematics, the planner and the driver check.
+
 For the tool point ``tool0`` at a given tool orientation and tool_roll, the wrist joints'
 limits apply as well (and the tool_roll must be inside its own limits).
 
@@ -52,6 +60,8 @@ from .violations import LIMIT_TOLERANCE
 
 __all__ = [
     "CONSTRAINT_SETS",
+    "COUNTS_SUFFIX",
+    "MECHANISM_SETS",
     "DEFAULT_CONSTRAINTS",
     "BOX_ALPHA",
     "BOX_BETA",
@@ -64,8 +74,14 @@ __all__ = [
     "min_margin",
 ]
 
-#: The named constraint sets, smallest constraint list first.
-CONSTRAINT_SETS: Tuple[str, ...] = ("strokes", "strokes+passive", "strokes+passive+box")
+#: The paper's constraint sets (the mechanism's joint limits), smallest constraint list first.
+MECHANISM_SETS: Tuple[str, ...] = ("strokes", "strokes+passive", "strokes+passive+box")
+#: Suffix of a set whose strokes and wrist limits are cut to the drives' count limits.
+COUNTS_SUFFIX = "+counts"
+#: The named constraint sets: the paper's, then each with the drives' count limits.
+CONSTRAINT_SETS: Tuple[str, ...] = MECHANISM_SETS + tuple(
+    name + COUNTS_SUFFIX for name in MECHANISM_SETS
+)
 #: The default constraint set.
 DEFAULT_CONSTRAINTS = "strokes+passive"
 #: The alpha range of the box of Fig. 6b, rad ([pi/3, 2 pi/3] = [1.0472, 2.0944]).
@@ -89,11 +105,14 @@ class ConstraintSet:
         name: one of :data:`CONSTRAINT_SETS`.
         passive: the passive-joint limits (Eq. 22-23) apply.
         box: the alpha/beta box of Fig. 6b applies.
+        counts: the strokes and wrist limits are the effective ones (joint limits cut to the
+            drives' count limits); else the joint limits alone (the paper's mechanism).
     """
 
     name: str
     passive: bool
     box: bool
+    counts: bool = False
 
 
 def constraint_set(name: str) -> ConstraintSet:
@@ -106,7 +125,9 @@ def constraint_set(name: str) -> ConstraintSet:
         raise ValueError(
             f"unknown constraint set {name!r}: expected one of {', '.join(CONSTRAINT_SETS)}"
         )
-    return ConstraintSet(name, passive=name != "strokes", box=name.endswith("+box"))
+    counts = name.endswith(COUNTS_SUFFIX)
+    base = name[: -len(COUNTS_SUFFIX)] if counts else name
+    return ConstraintSet(name, passive=base != "strokes", box=base.endswith("+box"), counts=counts)
 
 
 def _range_margins(value: Array, lo: float, hi: float, scale: float) -> Tuple[Array, Array]:
