@@ -26,6 +26,8 @@ from hybrid_kinematics.workspace_limits import (
     BOX_ALPHA,
     BOX_BETA,
     CONSTRAINT_SETS,
+    COUNTS_SUFFIX,
+    MECHANISM_SETS,
     constraint_set,
     min_margin,
 )
@@ -64,13 +66,19 @@ def _random_platforms(n, seed):
     return a, b, h
 
 
-def test_margins_equal_the_robots_limit_checks(robot):
-    ex = robot.exechon
+@pytest.mark.parametrize("constraints", ["strokes+passive", "strokes+passive+counts"])
+def test_margins_equal_the_robots_limit_checks(robot, constraints):
+    cs = constraint_set(constraints)
+    ex = _PointModel(robot, WorkspaceSpec("S", constraints)).exechon
+    # The paper's set has the joint limits' strokes, +counts the drives' (the robot's own).
+    assert ex.stroke_upper == (
+        tuple(robot.upper[:3]) if cs.counts else robot.description.limits.upper[:3]
+    )
     a, b, h = _random_platforms(200_000, 1)
     P = np.stack([a, b, h], axis=1)
-    m = min_margin(ex, constraint_set("strokes+passive"), a, b, h, robot.characteristic_length)
+    m = min_margin(ex, cs, a, b, h, robot.characteristic_length)
     ref = ex.within_limits_batch(P, ex.leg_lengths_batch(P)) & ex.in_working_mode_batch(P)
-    assert np.count_nonzero(ref) > 20_000
+    assert np.count_nonzero(ref) > (5_000 if cs.counts else 20_000)  # 8847 and 28k inside
     assert np.array_equal(m >= 0.0, ref)
 
 
@@ -82,7 +90,7 @@ def test_closed_form_h_intervals_equal_the_margins(robot, point, constraints):
     lower, upper, ex_lo, ex_hi = model.h_intervals(a, b)
     inside = (h >= lower) & (h <= upper) & ~np.any((h > ex_lo) & (h < ex_hi), axis=0)
     ref = model.sample_margin(a, b, h) >= 0.0
-    assert np.count_nonzero(ref) > 5_000
+    assert np.count_nonzero(ref) > (1_000 if model.cs.counts else 5_000)
     assert np.array_equal(inside, ref)
 
 
@@ -103,17 +111,20 @@ def test_point_jacobian_det_matches_finite_differences(robot):
         np.testing.assert_allclose(det, ref, rtol=1e-6, atol=1e-12)
 
 
-def test_reachable_matches_the_robots_inverse_kinematics(robot):
+@pytest.mark.parametrize("drive_counts", [False, True])
+def test_reachable_matches_the_robots_inverse_kinematics(robot, drive_counts):
     # tool0 at the home orientation and tool_roll 0: the set is exactly where inverse_many
-    # answers ok (strokes+passive).
+    # answers ok: the paper's mechanism's under strokes+passive, the robot's own (the joint
+    # limits cut to the drives' count limits) under strokes+passive+counts.
     E = robot.forward(robot.home_joints)
     rng = np.random.default_rng(4)
     pts = E[:3, 3] + rng.uniform(-0.25, 0.25, (20_000, 3))
     Ts = np.repeat(E[None], len(pts), axis=0)
     Ts[:, :3, 3] = pts
-    _, ok = robot.inverse_many(Ts, 0.0)
-    got = robot.reachable(pts, point="tool0")
-    assert 0.1 < ok.mean() < 0.9
+    _, ok = robot.with_limits(drive_counts).inverse_many(Ts, 0.0)
+    constraints = "strokes+passive+counts" if drive_counts else "strokes+passive"
+    got = robot.reachable(pts, point="tool0", constraints=constraints)
+    assert 0.02 < ok.mean() < 0.9
     assert np.array_equal(got, ok)
 
 
@@ -134,13 +145,19 @@ def test_adding_constraints_never_grows_the_set(robot):
     rng = np.random.default_rng(5)
     pts = np.array([0.05, 0.0, 0.38]) + rng.uniform(-0.35, 0.35, (50_000, 3))
     for point in ("P", "S", "tool0"):
-        sets = [reachable(robot, pts, WorkspaceSpec(point, cs)) for cs in CONSTRAINT_SETS]
-        assert np.count_nonzero(sets[2]) > 0
-        for wide, narrow in zip(sets, sets[1:]):
-            assert not np.any(narrow & ~wide)
-            assert np.count_nonzero(narrow) < np.count_nonzero(wide)
+        sets = {cs: reachable(robot, pts, WorkspaceSpec(point, cs)) for cs in CONSTRAINT_SETS}
+        for wide, narrow in zip(MECHANISM_SETS, MECHANISM_SETS[1:]):
+            for suffix in ("", COUNTS_SUFFIX):
+                assert np.count_nonzero(sets[narrow + suffix]) > 0
+                assert not np.any(sets[narrow + suffix] & ~sets[wide + suffix])
+                assert np.count_nonzero(sets[narrow + suffix]) < np.count_nonzero(
+                    sets[wide + suffix]
+                )
+        for name in MECHANISM_SETS:  # the drives' count limits cut every set
+            assert not np.any(sets[name + COUNTS_SUFFIX] & ~sets[name])
+            assert np.count_nonzero(sets[name + COUNTS_SUFFIX]) < np.count_nonzero(sets[name])
     volumes = [
-        sample_workspace(robot, WorkspaceSpec("S", cs), 0.012).volume_l for cs in CONSTRAINT_SETS
+        sample_workspace(robot, WorkspaceSpec("S", cs), 0.012).volume_l for cs in MECHANISM_SETS
     ]
     assert volumes[0] > volumes[1] > volumes[2] > 0.0
 

@@ -9,7 +9,8 @@ from hybrid_trajectory import plan_joints, plan_waypoints
 @pytest.fixture(scope="module")
 def goal(robot, line):
     _, start, _ = line
-    q = robot.inverse(start, tool_roll=0.3).joints
+    # tool_roll -0.3: the line's start allows about [-0.45, 0.1] rad under the drives' counts.
+    q = robot.inverse(start, tool_roll=-0.3).joints
     q[3] += 0.2
     return q
 

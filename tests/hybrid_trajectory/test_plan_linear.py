@@ -153,12 +153,14 @@ def test_cartesian_speed_limit_slows_the_line(robot, line):
 def test_tool_roll_interpolated_and_auto(robot, line):
     E, start, end = line
     held = plan_linear(robot, start, end, tool_roll=0.0)
-    turned = plan_linear(robot, start, end, tool_roll=(0.0, 0.5))
-    assert np.isclose(turned.positions[0, 6], 0.0) and np.isclose(turned.positions[-1, 6], 0.5)
-    seed = robot.inverse(start, tool_roll=0.2).joints
+    # (0.0, 0.5) would take leg_b past its drive's end, 0.340722 m, at the line's end.
+    turned = plan_linear(robot, start, end, tool_roll=(0.0, 0.3))
+    assert np.isclose(turned.positions[0, 6], 0.0) and np.isclose(turned.positions[-1, 6], 0.3)
+    # At the line's start the drives' count limits allow tool_roll in about [-0.45, 0.1] rad.
+    seed = robot.inverse(start, tool_roll=0.1).joints
     auto = plan_linear(robot, start, end, tool_roll="auto", seed=seed)
     roll = auto.positions[:, 6]
-    assert np.isclose(roll[0], 0.2)  # starts from the robot's tool_roll
+    assert np.isclose(roll[0], 0.1)  # starts from the robot's tool_roll
     assert np.all((roll >= robot.lower[6]) & (roll <= robot.upper[6]))
     assert np.max(np.abs(np.diff(roll))) < 0.05  # continuous
 
@@ -187,3 +189,14 @@ def test_rotation_is_slerped_about_one_axis(robot, line):
         expected = start[:3, :3] @ Rotation.from_euler("z", 0.3 * u[k]).as_matrix()
         assert np.allclose(T[:3, :3], expected, atol=1e-9)
         assert np.allclose(T[:3, 3], start[:3, 3], atol=1e-9)
+
+
+def test_home_and_the_papers_line_are_inside_the_effective_limits(robot, line, line_plan):
+    """The home pose and every sample of the paper's line (home y -/+ 0.1 m) keep inside the
+    joint limits cut to the drives' count limits, with room to spare."""
+    assert robot.check_limits(robot.home_joints) == []
+    q = line_plan.positions
+    room = np.minimum(q - robot.lower, robot.upper - q).min(axis=0)
+    # leg_a/leg_c reach 0.325 m of 0.339222 m, leg_b 0.3264 m of 0.340722 m.
+    assert np.all(room[:3] > 0.01)
+    assert np.all(room[3:] > 0.0)

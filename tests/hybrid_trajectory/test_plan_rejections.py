@@ -65,7 +65,7 @@ def test_a_path_leaving_the_workspace_names_the_first_failing_time_and_limit(rob
     err = info.value
     assert err.time is not None and 0.0 < err.time
     assert "at t = " in str(err)
-    assert err.joint  # names the limit (e.g. "leg_a stroke", "leg_c gamma_y")
+    assert err.joint  # names the limit (e.g. "leg_a", "leg_c gamma_y")
     assert err.value is not None and err.bound is not None
 
 
@@ -125,9 +125,52 @@ def test_joint_moves_reject_bad_joints(robot):
     with pytest.raises(InvalidRequestError, match="7 finite joint values"):
         plan_joints(robot, home, home[:6])
     bad = home.copy()
-    bad[4] = 0.5  # wrist_2 beyond its 0.1 rad upper limit
+    bad[4] = 0.05  # wrist_2 inside its 0.1 rad joint limit, beyond its drive's 2000 qc
     with pytest.raises(UnreachablePathError) as info:
         plan_joints(robot, home, bad)
-    assert info.value.joint == "wrist_2" and info.value.bound == pytest.approx(0.1)
+    assert info.value.joint == "wrist_2" and info.value.bound == pytest.approx(0.0076699, abs=1e-7)
+    assert info.value.source == "drive counts: 2000 qc"
+    assert str(info.value) == (
+        "the goal joints are outside the robot's limits: "
+        "wrist_2 = 0.05 rad above its upper limit 0.0076699 rad (drive counts: 2000 qc)"
+    )
     with pytest.raises(InvalidRequestError, match="unknown time law 'toppra'"):
         plan_joints(robot, home, home, time_law="toppra")
+
+
+def test_a_line_beyond_the_drive_counts_is_refused_naming_leg_a(robot, line):
+    """Home -> y + 0.15 m: leg_a would reach 0.346 m, inside its 0.390 m joint limit.
+
+    Its drive stops at -350000 qc = 0.242 + 350000 * 0.005 / (2000 * 9) = 0.339222 m: the
+    planner refuses the line (nothing to publish), naming leg_a and the drive counts.
+    """
+    home = line[0]
+    goal = home.copy()
+    goal[1, 3] += 0.15
+    mechanism = plan_linear(robot.with_limits(drive_counts=False), home, goal)
+    assert mechanism.positions[:, 0].max() == pytest.approx(0.3458, abs=1e-4)
+    with pytest.raises(UnreachablePathError) as info:
+        plan_linear(robot, home, goal)
+    err = info.value
+    assert (err.joint, err.limit, err.source) == ("leg_a", "position", "drive counts: -350000 qc")
+    assert err.bound == pytest.approx(0.242 + 350000 * 0.005 / 18000, abs=1e-15)
+    assert err.value > err.bound and 0.0 < err.time < mechanism.duration
+    text = str(err)
+    assert text.startswith("the path leaves the robot's limits (at t = ")
+    assert text.endswith("m above its upper limit 0.339222 m (drive counts: -350000 qc)")
+    assert ": leg_a = 0.3392" in text  # the first sample past the bound
+
+
+def test_positions_are_checked_before_velocities(robot):
+    """A motion that leaves a position limit is refused for it, even after a velocity excess."""
+    s = _samples(robot)
+    s.qd[5, 0] = 10.0  # leg_a far too fast at t = 0.05 s ...
+    s.q[30:, 0] = 0.5  # ... and past its limit from t = 0.3 s
+    s.ok[30:] = False
+    with pytest.raises(UnreachablePathError) as info:
+        validate_samples(robot, s, 0.01)
+    assert info.value.joint == "leg_a" and info.value.limit == "position"
+    assert np.isclose(info.value.time, s.times[30])
+    assert "leg_a = 0.5 m above its upper limit 0.339222 m (drive counts: -350000 qc)" in str(
+        info.value
+    )

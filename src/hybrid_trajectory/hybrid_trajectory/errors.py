@@ -42,6 +42,11 @@ class PlanningError(TrajectoryError, ValueError):
         limit: the limit that fails (e.g. ``"velocity"``, ``"stroke"``, ``"inverse condition"``).
         value: the value reached there (SI units), if any.
         bound: the bound it passes, if any.
+        source: where a position bound comes from (``"joint limit"``,
+            ``"drive counts: -350000 qc"``: the robot description's effective limits), if any.
+        detail: the violation in the robot description's words (e.g. ``"leg_a = 0.346 m
+            above its upper limit 0.339222 m (drive counts: -350000 qc)"``); when given, the
+            message is ``<reason> (at t = ... s): <detail>``.
     """
 
     def __init__(
@@ -53,6 +58,8 @@ class PlanningError(TrajectoryError, ValueError):
         limit: str = "",
         value: Optional[float] = None,
         bound: Optional[float] = None,
+        source: str = "",
+        detail: str = "",
     ) -> None:
         self.reason = reason
         self.time = time
@@ -60,9 +67,16 @@ class PlanningError(TrajectoryError, ValueError):
         self.limit = limit
         self.value = value
         self.bound = bound
+        self.source = source
+        self.detail = detail
         super().__init__(self._message())
 
     def _message(self) -> str:
+        if self.detail:
+            when = ""
+            if self.time is not None and math.isfinite(self.time):
+                when = f" (at t = {self.time:.3f} s)"
+            return f"{self.reason}{when}: {self.detail}"
         where = []
         if self.time is not None and math.isfinite(self.time):
             where.append(f"at t = {self.time:.3f} s")

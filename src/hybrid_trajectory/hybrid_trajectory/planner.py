@@ -602,6 +602,8 @@ def plan_waypoints(
                 limit=exc.limit,
                 value=exc.value,
                 bound=exc.bound,
+                source=exc.source,
+                detail=exc.detail,
             ) from None
         plans.append(p)
         current = p.goal
@@ -685,8 +687,11 @@ def plan_joints(
                 f"the {which} joints are outside the robot's limits",
                 time=time,
                 joint=v.name,
+                limit="position" if v.limit is not None else "",
                 value=v.value,
-                bound=v.upper if v.value > v.upper else v.lower,
+                bound=v.bound,
+                source=v.source,
+                detail="; ".join(str(x) for x in found),
             )
     path = JointPath(robot, q0, q1)
     dense = req.max_deviation is not None

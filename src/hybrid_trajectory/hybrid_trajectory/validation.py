@@ -8,8 +8,11 @@ above a threshold, and no wrist-branch jump between neighbouring samples.
 cubic Hermite through each knot's position and velocity): positions inside the joint limits and
 velocities inside the velocity limits, at sub-samples of every segment.
 
-Each raises the :mod:`~hybrid_trajectory.errors` exception of the earliest failing sample, naming
-its time, the joint or limit, and the value.
+Both check positions first: a motion that leaves a position limit is refused for that (naming
+the joint, the value, the bound and its source, the robot description's effective limits: joint
+limits cut to the drives' count limits), even when a velocity or acceleration limit is passed
+earlier. Otherwise each raises the :mod:`~hybrid_trajectory.errors` exception of the earliest
+failing sample, naming its time, the joint or limit, and the value.
 """
 
 from __future__ import annotations
@@ -76,9 +79,15 @@ def _unreachable(robot: HybridRobot, s: MotionSamples, k: int) -> PlanningError:
     if not found:  # a tolerance edge: report the closest limit anyway
         return UnreachablePathError("the path leaves the robot's limits", time=t)
     v = found[0]
-    bound = v.upper if v.value > v.upper else v.lower
     return UnreachablePathError(
-        "the path leaves the robot's limits", time=t, joint=v.name, value=v.value, bound=bound
+        "the path leaves the robot's limits",
+        time=t,
+        joint=v.name,
+        limit="position" if v.limit is not None else "",
+        value=v.value,
+        bound=v.bound,
+        source=v.source,
+        detail=str(v),
     )
 
 
@@ -121,14 +130,15 @@ def validate_samples(
         limits.acceleration if acceleration_limits is None else acceleration_limits, float
     )
     names = tuple(robot.joint_names)
-    failures: List[Tuple[int, PlanningError]] = []
     k = _first(~s.ok)
     if k is not None:
-        failures.append((k, _unreachable(robot, s, k)))
-    end = k if k is not None else len(s.times)  # only what precedes the first failure matters
-    good = slice(0, end)
+        # Positions first: a pose outside the limits is the reason, even when a velocity or
+        # acceleration limit is passed earlier on the way there.
+        raise _unreachable(robot, s, k)
+    failures: List[Tuple[int, PlanningError]] = []
+    end = len(s.times)
     for values, bound, what in ((s.qd, vmax, "velocity"), (s.qdd, amax, "acceleration")):
-        hit = _over(values[good], bound[None, :], names)
+        hit = _over(values, bound[None, :], names)
         if hit is not None:
             row, j = hit
             failures.append(
@@ -146,8 +156,8 @@ def validate_samples(
             )
     cond = np.zeros(len(s.times))
     if end > 0:
-        cond[good] = robot.inverse_condition_many(s.q[good], platforms=s.platform[good])
-        low = _first(cond[good] < min_inverse_condition)
+        cond[:] = robot.inverse_condition_many(s.q, platforms=s.platform)
+        low = _first(cond < min_inverse_condition)
         if low is not None:
             failures.append(
                 (
@@ -162,9 +172,9 @@ def validate_samples(
                 )
             )
     if end > 1:
-        dq = np.abs(np.diff(s.q[good], axis=0))
-        dt = np.diff(s.times[good])[:, None]
-        allowed = BRANCH_JUMP_FACTOR * np.maximum(np.abs(s.qd[good][:-1]), np.abs(s.qd[good][1:]))
+        dq = np.abs(np.diff(s.q, axis=0))
+        dt = np.diff(s.times)[:, None]
+        allowed = BRANCH_JUMP_FACTOR * np.maximum(np.abs(s.qd[:-1]), np.abs(s.qd[1:]))
         jump = dq > allowed * dt + JUMP_FLOOR
         step = _first(jump.any(axis=1))
         if step is not None:
@@ -212,13 +222,18 @@ def validate_interpolation(
     if first is not None:
         row = first
         j = int(np.argmax(outside[row]))
+        lim = robot.joint_limits[j]
+        value = float(q[row, j])
+        above = value > hi[j]
         raise LimitExceededError(
             "the drives' interpolation between knots leaves a joint limit",
             time=float(t[row]),
             joint=names[j],
             limit="position",
-            value=float(q[row, j]),
-            bound=float(hi[j] if q[row, j] > hi[j] else lo[j]),
+            value=value,
+            bound=float(hi[j] if above else lo[j]),
+            source=lim.upper_source if above else lim.lower_source,
+            detail=lim.describe(value),
         )
     amax = np.asarray(robot.description.limits.acceleration, float)
     a0, a1 = hermite_end_accelerations(times, positions, velocities)
