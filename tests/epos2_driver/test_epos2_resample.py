@@ -290,6 +290,21 @@ def test_a_point_at_the_start_must_be_where_the_drives_are(axes, joint_limits, r
     )
 
 
+def test_a_goal_beyond_a_position_limit_is_refused_for_its_position(axes, joint_limits, rest):
+    """One point at leg_a = 0.5 m, 2 s ahead: the knots on the way exceed leg_a's velocity
+    limit from 0.2 s on, but the reason is the goal's position and the bound it passes."""
+    goal = exact_home(axes).copy()
+    goal[0] = 0.5
+    with pytest.raises(TrajectoryRejected) as info:
+        plan(axes, joint_limits, [a.name for a in axes], [2.0], [goal], None, rest)
+    err = info.value
+    assert (err.joint, err.index, err.value) == ("leg_a", 0, 0.5)
+    assert str(err) == (
+        "joint 'leg_a' point 0: position 0.5 m above its upper limit 0.339222 m "
+        "(drive counts: -350000 qc)"
+    )
+
+
 def test_rejections_name_the_message_point(axes, joint_limits, rest):
     names, t, pos, vel = smooth_move(1.0, 10, home=exact_home(axes))
     bad = pos.copy()

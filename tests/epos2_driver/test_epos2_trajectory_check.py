@@ -116,18 +116,42 @@ def test_step_times_within_tolerance_are_rounded(axes, joint_limits, move):
 def test_position_outside_joint_limits(axes, joint_limits, move):
     names, t, pos, vel = move()
     pos = pos.copy()
-    pos[3, 4] = 0.25  # wrist_2 upper limit is 0.10 rad
+    pos[3, 4] = 0.05  # wrist_2: inside its 0.10 rad joint limit, past its drive's 2000 qc
     err = rejected(axes, joint_limits, names, t, pos, vel)
-    assert (err.joint, err.index, err.value) == ("wrist_2", 3, 0.25)
-    assert "outside the joint limits [-1, 0.1]" in err.reason
+    assert (err.joint, err.index, err.value) == ("wrist_2", 3, 0.05)
+    assert err.reason == (
+        "joint 'wrist_2' point 3: position 0.05 rad above its upper limit 0.0076699 rad "
+        "(drive counts: 2000 qc)"
+    )
+    pos[3, 4] = -1.25  # below its joint limit -1.0 rad (its drive would go to -1.457 rad)
+    err = rejected(axes, joint_limits, names, t, pos, vel)
+    assert err.reason.endswith("position -1.25 rad below its lower limit -1 rad (joint limit)")
 
 
-def test_position_outside_count_limits(axes, joint_limits, move):
-    # leg_a 0.35 m is inside the joint limits [0.24, 0.39] but -388800 qc < -350000
+def test_position_outside_count_limits(axes, description, joint_limits, move):
+    # leg_a 0.35 m is inside the joint limits [0.24, 0.39] but -388800 qc < -350000: the
+    # effective limits name the drive's count limit as the bound ...
     names, t, pos, vel = move(home=(0.35, 0.30, 0.30, 0.0, -0.5, 0.0, 0.0), scale=0.1)
     err = rejected(axes, joint_limits, names, t, pos, vel)
     assert err.joint == "leg_a" and err.index == 0
+    assert "position 0.35 m above its upper limit 0.339222 m (drive counts: -350000 qc)" in (
+        err.reason
+    )
+    # ... and with the joint limits alone the count check, the last protection, refuses it.
+    err = rejected(axes, description.mechanism_limits, names, t, pos, vel)
+    assert err.joint == "leg_a" and err.index == 0
     assert "-388800 qc" in err.reason and "count limits [-350000, 8000]" in err.reason
+
+
+def test_positions_are_checked_before_velocities(axes, joint_limits, move):
+    names, t, pos, vel = move()
+    pos, vel = pos.copy(), vel.copy()
+    vel[2, 0] = 0.05  # leg_a too fast at point 2 ...
+    vel[2, 3] = 5.0  # ... and wrist_1
+    pos[30, 5] = 2.5  # wrist_3 past its joint limit at point 30
+    err = rejected(axes, joint_limits, names, t, pos, vel)
+    assert (err.joint, err.index) == ("wrist_3", 30)
+    assert err.reason.endswith("position 2.5 rad above its upper limit 2 rad (joint limit)")
 
 
 def test_velocity_above_joint_limit(axes, joint_limits, move):

@@ -121,7 +121,11 @@ def test_bad_actuator_config_is_a_description_error_naming_the_key(
 
 def test_joint_limits_from_the_description(joint_limits):
     assert [lim.name for lim in joint_limits] == list(JOINT_NAMES)
-    assert (joint_limits[4].lower, joint_limits[4].upper) == (-1.0, 0.1)
+    # wrist_2's upper bound is its drive's 2000 qc (2000 * 2 pi / (16384 * 100) rad), below
+    # the 0.10 rad joint limit; its lower bound the -1.0 rad joint limit (the drive: -1.457).
+    assert joint_limits[4].lower == -1.0 and joint_limits[4].lower_source == "joint limit"
+    assert joint_limits[4].upper == pytest.approx(2000 * 2 * math.pi / (16384 * 100), rel=1e-15)
+    assert joint_limits[4].upper_source == "drive counts: 2000 qc"
     assert joint_limits[0].velocity == 0.035
     assert joint_limits[6].upper == pytest.approx(math.pi)
     assert joint_limits[0].contains(0.30) and not joint_limits[0].contains(0.20)

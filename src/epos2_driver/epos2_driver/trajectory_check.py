@@ -18,17 +18,20 @@ Checks, in order:
   all values finite;
 * times strictly increasing; every step an integral number of ms (within
   ``time_tolerance``) between 1 and 255 ms;
-* positions within the joint limits and, once converted, within the count
-  limits of the actuator;
-* velocities within the joint velocity limits (optional) and, once
+* positions of every joint within its position limits - the robot description's effective
+  limits (``RobotDescription.joint_limits``: the joint limits cut to what the drive's count
+  limits allow), the reason naming the bound and its source - and, once converted, within
+  int32 and the drive's count limits (the last protection, from the same numbers);
+* then velocities within the joint velocity limits (optional) and, once
   converted, within the int24 rpm field;
 * optionally: the acceleration of every interpolating cubic within the joint limit; the
   first point at rest and at the current position, the last point at rest;
 * the cubic the drive will interpolate between every pair of points stays
   within the joint and count limits (Hermite overshoot between points).
 
-Every check runs on whole arrays (numpy); for each joint the first failing point is found
-in the order of the list above, so the reason is the one a point-by-point loop would give.
+Every check runs on whole arrays (numpy). Positions come first for every joint and every
+point (a trajectory to an unreachable position is refused for it, not for a speed on the way);
+after that, for each joint, the first failing point is found in the order of the list above.
 60,000 points of seven joints take well under a second.
 
 Record layout: record ``k`` carries position ``k``, velocity ``k`` and, as
@@ -67,6 +70,7 @@ __all__ = [
     "RecordColumn",
     "encode_records",
     "check_names",
+    "check_positions",
     "validate_trajectory",
     "knot_states",
 ]
@@ -329,75 +333,104 @@ def _check_times(t: np.ndarray, options: TrajectoryCheckOptions, label: PointLab
     return seg_ms.astype(np.int64)
 
 
-def _check_points(
+def check_positions(
     axis: AxisScaling,
     lim: JointLimit,
     q: np.ndarray,
-    v: np.ndarray,
-    options: TrajectoryCheckOptions,
-    label: PointLabel,
-) -> Tuple[np.ndarray, np.ndarray]:
-    """Counts and rpm of one joint's points; raises naming the first bad point."""
+    options: TrajectoryCheckOptions = TrajectoryCheckOptions(),
+    label: PointLabel = _point_label,
+) -> np.ndarray:
+    """Counts of one joint's positions; raises naming the first position out of range.
+
+    The position limits are the robot description's effective ones (``lim``: the joint limits
+    cut to the drive's count limits, each bound with its source), so a position the drive
+    would refuse is named with the bound and where it comes from. The counts are then checked
+    against the int32 field and, the last protection, the drive's count limits themselves.
+
+    Raises:
+        TrajectoryRejected: a non-finite position, one outside ``lim`` (``joint 'leg_a' point
+            3: position 0.5 m above its upper limit 0.339222 m (drive counts: -350000 qc)``),
+            beyond int32 counts or outside the count limits.
+    """
     name, unit = axis.name, axis.joint_unit
     with np.errstate(invalid="ignore", over="ignore"):
-        finite_q, finite_v = np.isfinite(q), np.isfinite(v)
+        finite_q = np.isfinite(q)
         q0 = np.where(finite_q, q, 0.0)
-        v0 = np.where(finite_v, v, 0.0)
         tol = options.position_tolerance
         outside = ~((lim.lower - tol <= q0) & (q0 <= lim.upper + tol))
-        too_fast = (
-            np.abs(v0) > lim.velocity * (1.0 + options.velocity_tolerance)
-            if options.check_velocity_limits
-            else np.zeros(q.shape, dtype=bool)
-        )
         qc_float = np.rint(axis.counts_exact_array(q0))
         no_int32 = ~((qc_float >= POSITION_MIN) & (qc_float <= POSITION_MAX))
         qc = np.where(no_int32, 0, qc_float).astype(np.int64)
         outside_counts = ~((qc >= axis.count_lower) & (qc <= axis.count_upper))
-        rpm_float = np.rint(axis.rpm_exact_array(v0))
-        no_int24 = ~((rpm_float >= VELOCITY_MIN) & (rpm_float <= VELOCITY_MAX))
-    checks = (~finite_q, ~finite_v, outside, too_fast, no_int32, outside_counts, no_int24)
+    checks = (~finite_q, outside, no_int32, outside_counts)
     firsts = [_first(c) for c in checks]
     i = min(firsts)
     if i < q.shape[0]:
         which = firsts.index(i)
-        qi, vi = float(q[i]), float(v[i])
+        qi = float(q[i])
         where = f"joint {name!r} {label(i)}"
-        if which in (0, 1):
-            quantity, value = ("position", qi) if which == 0 else ("velocity", vi)
+        if which == 0:
             raise TrajectoryRejected(
-                f"{where}: {quantity} {value!r} is not finite", joint=name, index=i, value=value
+                f"{where}: position {qi!r} is not finite", joint=name, index=i, value=qi
+            )
+        if which == 1:
+            raise TrajectoryRejected(
+                f"{where}: {lim.describe(qi, label='position')}", joint=name, index=i, value=qi
             )
         if which == 2:
-            raise TrajectoryRejected(
-                f"{where}: position {qi:.6g} {unit} outside the joint limits "
-                f"[{lim.lower:.6g}, {lim.upper:.6g}]",
-                joint=name,
-                index=i,
-                value=qi,
-            )
-        if which == 3:
-            raise TrajectoryRejected(
-                f"{where}: velocity {vi:.6g} {unit}/s exceeds the joint velocity limit "
-                f"{lim.velocity:.6g}",
-                joint=name,
-                index=i,
-                value=vi,
-            )
-        if which == 4:
             try:
                 axis.position_to_counts(qi)
                 text = f"position {qi!r} does not fit an int32 count"  # pragma: no cover
             except UnitRangeError as exc:
                 text = str(exc)
             raise TrajectoryRejected(f"{where}: {text}", joint=name, index=i, value=qi)
-        if which == 5:
+        raise TrajectoryRejected(
+            f"{where}: position {qi:.6g} {unit} is {int(qc[i])} qc, outside the count "
+            f"limits [{axis.count_lower}, {axis.count_upper}]",
+            joint=name,
+            index=i,
+            value=qi,
+        )
+    return qc
+
+
+def _check_velocities(
+    axis: AxisScaling,
+    lim: JointLimit,
+    v: np.ndarray,
+    options: TrajectoryCheckOptions,
+    label: PointLabel,
+) -> np.ndarray:
+    """Rpm of one joint's velocities; raises naming the first bad velocity."""
+    name, unit = axis.name, axis.joint_unit
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite_v = np.isfinite(v)
+        v0 = np.where(finite_v, v, 0.0)
+        too_fast = (
+            np.abs(v0) > lim.velocity * (1.0 + options.velocity_tolerance)
+            if options.check_velocity_limits
+            else np.zeros(v.shape, dtype=bool)
+        )
+        rpm_float = np.rint(axis.rpm_exact_array(v0))
+        no_int24 = ~((rpm_float >= VELOCITY_MIN) & (rpm_float <= VELOCITY_MAX))
+    checks = (~finite_v, too_fast, no_int24)
+    firsts = [_first(c) for c in checks]
+    i = min(firsts)
+    if i < v.shape[0]:
+        which = firsts.index(i)
+        vi = float(v[i])
+        where = f"joint {name!r} {label(i)}"
+        if which == 0:
             raise TrajectoryRejected(
-                f"{where}: position {qi:.6g} {unit} is {int(qc[i])} qc, outside the count "
-                f"limits [{axis.count_lower}, {axis.count_upper}]",
+                f"{where}: velocity {vi!r} is not finite", joint=name, index=i, value=vi
+            )
+        if which == 1:
+            raise TrajectoryRejected(
+                f"{where}: velocity {vi:.6g} {unit}/s exceeds the joint velocity limit "
+                f"{lim.velocity:.6g}",
                 joint=name,
                 index=i,
-                value=qi,
+                value=vi,
             )
         raise TrajectoryRejected(
             f"{where}: velocity {vi:.6g} {unit}/s is {int(rpm_float[i])} rpm, outside the "
@@ -406,7 +439,7 @@ def _check_points(
             index=i,
             value=vi,
         )
-    return qc, rpm_float.astype(np.int64)
+    return rpm_float.astype(np.int64)
 
 
 def validate_trajectory(
@@ -476,11 +509,16 @@ def validate_trajectory(
     record_ms = np.concatenate(([seg_ms[0]], seg_ms))
     seg_s = seg_ms / 1000.0
 
+    # Positions of every joint first: a trajectory that leaves a position limit is refused for
+    # that, not for a velocity it reaches on the way.
     counts = np.empty((n, n_joints), dtype=np.int64)
     rpm = np.empty((n, n_joints), dtype=np.int64)
     for j, (axis, lim) in enumerate(zip(axes, limits)):
+        counts[:, j] = check_positions(axis, lim, pos[:, j], options, label)
+    for j, (axis, lim) in enumerate(zip(axes, limits)):
+        rpm[:, j] = _check_velocities(axis, lim, vel[:, j], options, label)
+    for j, (axis, lim) in enumerate(zip(axes, limits)):
         name, unit = axis.name, axis.joint_unit
-        counts[:, j], rpm[:, j] = _check_points(axis, lim, pos[:, j], vel[:, j], options, label)
 
         if options.check_acceleration_limits:
             a_start, a_end = end_accelerations(
@@ -546,11 +584,13 @@ def validate_trajectory(
         if bad.size:
             k = int(bad[0])
             worst = float(smin[k] if low[k] else smax[k])
+            reached = lim.describe(
+                axis.counts_to_position(worst),
+                label=f"the interpolated motion reaches {worst:.1f} qc =",
+            )
             raise TrajectoryRejected(
-                f"joint {name!r} {_segment(label, k)}: the interpolated motion "
-                f"reaches {worst:.1f} qc ({axis.counts_to_position(worst):.6g} {unit}), outside "
-                f"the allowed [{lo_c:.0f}, {hi_c:.0f}] qc; the velocities do not fit the "
-                "positions",
+                f"joint {name!r} {_segment(label, k)}: {reached}; the velocities do not fit "
+                "the positions",
                 joint=name,
                 index=k + 1,
                 value=worst,

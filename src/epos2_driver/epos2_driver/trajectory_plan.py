@@ -20,6 +20,9 @@ Semantics (docs/driver.md, "Trajectory semantics"):
   velocity is not used (the drives start with their own). Points due earlier are skipped
   (already past). A trajectory with no point after its start is rejected (it ends in the past,
   or it is a lone point at time 0).
+* **Positions first.** Every point ahead must lie inside the joint's position limits (the
+  robot description's effective limits: joint limits cut to the drive's count limits); the
+  reason names the point, the bound and its source, before any check of timing or speed.
 * **Velocities.** As given; or, when the message gives none, those of the clamped cubic
   spline through the start state and the points (:func:`~.resample.spline_velocities`),
   with the start state's velocity at the start and zero at the last point.
@@ -56,6 +59,7 @@ from .trajectory_check import (
     EncodedTrajectory,
     TrajectoryCheckOptions,
     check_names,
+    check_positions,
     knot_states,
     validate_trajectory,
 )
@@ -398,6 +402,10 @@ def plan_trajectory(
             "the drives cannot jump: give the goal a time_from_start > 0",
             index=last,
         )
+    # The message's own points inside the position limits before anything else about them: a
+    # point the drives cannot reach is the reason, named by its index in the message.
+    for j, (axis, lim) in enumerate(zip(axes, limits)):
+        check_positions(axis, lim, pos[ahead, j], check, lambda k: f"point {int(ahead[k])}")
     _check_at_start(at_start, pos, start, axes, check)
 
     p_start, v_start = start.si(axes)
