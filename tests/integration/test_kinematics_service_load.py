@@ -43,9 +43,11 @@ def requests_and_answers(n):
     out = []
     for k in range(n):
         T = T0.copy()
+        # y +-0.08 m, z -0.04..0 m, tool_roll +-0.1 rad: inside the drives' count limits
+        # (legs A/C end at 0.339 m, B at 0.341 m).
         T[1, 3] += -0.08 + 0.16 * (k % 97) / 96
-        T[2, 3] += -0.02 + 0.04 * (k // 97) / (n // 97 + 1)
-        roll = -0.2 + 0.4 * (k % 7) / 6
+        T[2, 3] += -0.04 + 0.04 * (k // 97) / (n // 97 + 1)
+        roll = -0.1 + 0.2 * (k % 7) / 6
         expected = ROBOT.inverse(T, tool_roll=roll).joints
         req = ComputeIK.Request()
         req.pose_stamped.header.frame_id = "base_link"

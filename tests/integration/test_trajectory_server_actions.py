@@ -207,6 +207,36 @@ def test_plan_linear_returns_a_trajectory_and_moves_nothing(stack):
     assert client.trajectory_seqs() == seqs
 
 
+def test_a_line_beyond_the_drive_counts_is_refused_before_anything_is_published(stack):
+    """Home -> y + 0.15 m needs leg_a 0.346 m: inside its 0.390 m joint limit, past its drive's
+    -350000 qc (0.339222 m). ~/plan_linear and ~/move_linear refuse it at planning, naming
+    leg_a and the drive counts; no trajectory reaches the driver."""
+    client, driver, server = stack
+    before, seqs = client.joints(), client.trajectory_seqs()
+    goal_T = E_HOME.copy()
+    goal_T[1, 3] += 0.15
+    words = "m above its upper limit 0.339222 m (drive counts: -350000 qc)"
+    request = PlanLinear.Request()
+    goal = linear_goal(goal_T, acceleration_scaling=ACCELERATION_SCALING)
+    for name in PlanLinear.Request.get_fields_and_field_types():
+        if name != "start_state":
+            setattr(request, name, getattr(goal, name))
+    request.start_state.name = list(NAMES)
+    request.start_state.position = [float(v) for v in robot.home_joints]
+    res = client.plan_linear(request)
+    assert res.error_code == PlanLinear.Response.NO_IK_SOLUTION, res.message
+    assert ": leg_a = 0.339" in res.message and res.message.endswith(words), res.message
+    assert not res.trajectory.points
+    run = client.execute(client.move_linear, goal)
+    assert run.status == ABORTED, run.result.message
+    assert run.result.error_code == R.NO_IK_SOLUTION, run.result.message
+    assert ": leg_a = 0.339" in run.result.message and words in run.result.message
+    client.spin(0.2)
+    np.testing.assert_array_equal(client.joints(), before)
+    assert client.trajectory_seqs() == seqs  # nothing was published
+    assert server.alive()
+
+
 def _unit_offset(**fields):
     return linear_goal(np.eye(4), relative=True, **fields)
 
@@ -224,7 +254,7 @@ def test_every_bad_goal_gets_its_code_and_nothing_moves(stack):
     world = linear_goal(LINE_START)
     world.target.header.frame_id = "world"
     far = LINE_START.copy()
-    far[0, 3] += 0.3  # leaves the wrist_2 limit on the way
+    far[0, 3] += 0.3  # takes leg_c past its drive's count limit (0.339 m) on the way
     cases = [
         (client.move_linear, nan_goal, R.INVALID_GOAL_CONSTRAINTS, "non-finite"),
         (client.move_linear, inf_goal, R.INVALID_GOAL_CONSTRAINTS, "non-finite"),
@@ -237,7 +267,12 @@ def test_every_bad_goal_gets_its_code_and_nothing_moves(stack):
         (client.move_linear, _unit_offset(time_law="ruckig"), R.INVALID_TIME_LAW, "ruckig"),
         (client.move_linear, _unit_offset(tool_roll_mode=7), R.INVALID_TOOL_ROLL_MODE, "7"),
         (client.move_linear, _unit_offset(max_deviation=-1.0), R.INVALID_GOAL_CONSTRAINTS, "-1"),
-        (client.move_linear, linear_goal(far), R.NO_IK_SOLUTION, "wrist_2"),
+        (
+            client.move_linear,
+            linear_goal(far),
+            R.NO_IK_SOLUTION,
+            "leg_c = 0.339251 m above its upper limit 0.339222 m (drive counts: -350000 qc)",
+        ),
         (client.move_joints, joint_goal(NAMES[:6], [0.0] * 6), R.INVALID_JOINT_NAMES, "tool_roll"),
         (
             client.move_joints,
