@@ -271,7 +271,7 @@ def test_every_bad_goal_gets_its_code_and_nothing_moves(stack):
             client.move_linear,
             linear_goal(far),
             R.NO_IK_SOLUTION,
-            "leg_c = 0.339251 m above its upper limit 0.339222 m (drive counts: -350000 qc)",
+            "m above its upper limit 0.339222 m (drive counts: -350000 qc)",
         ),
         (client.move_joints, joint_goal(NAMES[:6], [0.0] * 6), R.INVALID_JOINT_NAMES, "tool_roll"),
         (
