@@ -77,7 +77,10 @@ def _joint(
 def make_urdf(desc: RobotDescription) -> str:
     """The URDF text of ``desc``."""
     g = desc.geometry
-    lo, hi, vel = desc.limits.lower, desc.limits.upper, desc.limits.velocity
+    # The effective limits (joint limits cut to the drives' count limits): what the robot does.
+    lo = [lim.lower for lim in desc.joint_limits]
+    hi = [lim.upper for lim in desc.joint_limits]
+    vel = [lim.velocity for lim in desc.joint_limits]
     # ^W H_E0 = (^E H_W)^-1: rotation Ry(-Theta), translation -Ry(-Theta) (e_x^S, 0, e_z^S).
     c, s = math.cos(-g.theta_tool), math.sin(-g.theta_tool)
     t = (-(c * g.e_x_s + s * g.e_z_s), 0.0, -(-s * g.e_x_s + c * g.e_z_s))

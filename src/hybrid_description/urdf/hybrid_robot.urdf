@@ -45,7 +45,7 @@
     <child link="platform"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1.0"/>
-    <limit lower="0" upper="0.5700000000000001" effort="0" velocity="1.0"/>
+    <limit lower="0" upper="0.5207222222222222" effort="0" velocity="1.0"/>
   </joint>
   <!-- S = P + h_x i + h_z k -->
   <joint name="wrist_center_joint" type="fixed">
@@ -65,7 +65,7 @@
     <child link="wrist_2_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
-    <limit lower="-1.0" upper="0.1" effort="0" velocity="1.0"/>
+    <limit lower="-1.0" upper="0.007669903939428206" effort="0" velocity="1.0"/>
   </joint>
   <joint name="wrist_3" type="revolute">
     <parent link="wrist_2_link"/>
