@@ -41,7 +41,11 @@
       delta_2: 1
 
     limits:
-      # Joint limits in joint order: legs in m, wrist and tool_roll in rad.
+      # Joint limits in joint order: legs in m, wrist and tool_roll in rad. These are the
+      # mechanism's (the paper's strokes). What the stack checks are the effective limits:
+      # these cut to what actuators.count_lower/upper allow (hybrid_description computes them;
+      # with the counts below legs A/C end at 0.339222 m, leg B at 0.340722 m, wrist_2 at
+      # 0.0076699 rad; docs/kinematics.md, "Joint limits and the drives' count limits").
       position_lower: [0.240, 0.240, 0.240, -2.40, -1.00, -2.0, -3.141592653589793]
       position_upper: [0.390, 0.390, 0.390, 2.90, 0.10, 2.0, 3.141592653589793]
       velocity: [0.035, 0.035, 0.035, 1.0, 1.0, 1.0, 1.0]        # m/s, rad/s
@@ -68,7 +72,8 @@
       screw_lead: [0.005, 0.005, 0.005, 0.0, 0.0, 0.0, 0.0]        # m per screw revolution; 0 = revolute joint
       direction: [-1, -1, -1, 1, 1, 1, 1]                          # sign of counts per joint motion
       zero_position: [0.242, 0.2435, 0.242, 0.0, 0.0, 0.0, 0.0]    # joint value (m or rad) at 0 counts
-      # tool_roll count limits: the int32 range (default, not in the paper).
+      # Software position limits of each drive (commission the drives' 0x607D to match); they
+      # cut the joint limits above. tool_roll count limits: the int32 range (default, not in the paper).
       count_lower: [-350000, -350000, -350000, -352000, -380000, -270000, -2147483648]   # qc
       count_upper: [8000, 8000, 8000, 383000, 2000, 260000, 2147483647]                 # qc
       nominal_speed_rpm: [4300.0, 4300.0, 4300.0, 8000.0, 8000.0, 8000.0, 8000.0]       # motor rpm

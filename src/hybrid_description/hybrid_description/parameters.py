@@ -257,8 +257,16 @@ PARAMETER_SPECS: Tuple[ParameterSpec, ...] = (
         10.0,
         "Joint value (m or rad) at which the device counts are 0.",
     ),
-    _ia("actuators.count_lower", *_INT32, "Lower software position limit of each drive, qc."),
-    _ia("actuators.count_upper", *_INT32, "Upper software position limit of each drive, qc."),
+    _ia(
+        "actuators.count_lower",
+        *_INT32,
+        "Lower software position limit of each drive, qc (cuts the joint's effective limits).",
+    ),
+    _ia(
+        "actuators.count_upper",
+        *_INT32,
+        "Upper software position limit of each drive, qc (cuts the joint's effective limits).",
+    ),
     _da("actuators.nominal_speed_rpm", 1.0, 100_000.0, "Nominal motor speed, rpm."),
     _da(
         "home.platform",
