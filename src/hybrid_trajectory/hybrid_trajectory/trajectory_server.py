@@ -42,7 +42,7 @@ import threading
 import time
 from dataclasses import dataclass
 from types import FrameType
-from typing import Any, Callable, List, Optional, Set, Tuple
+from typing import Any, Callable, Dict, List, Optional, Set, Tuple
 
 import numpy as np
 import rclpy
@@ -107,6 +107,8 @@ STANDSTILL_FRACTION = 0.1
 STANDSTILL_MESSAGES = 3
 #: Longest wait for the drives to stand still after a stop, s.
 STANDSTILL_TIMEOUT = 2.0
+#: Longest wait of the executor's spin for a thread of its pool to start a callback, s.
+QUEUED_WAIT = 0.05
 #: Longest wait for the running goals to end once the server shuts down, s.
 SHUTDOWN_WAIT = 3.0
 #: A trajectory the driver refused (REJECTED: nothing of it was sent) is published again
@@ -962,6 +964,58 @@ class TrajectoryServer(Node):
 
 
 # ---------------------------------------------------------------------------------- main
+class _Executor(rclpy.executors.MultiThreadedExecutor):
+    """rclpy's ``MultiThreadedExecutor`` without its busy loop on callbacks not yet started.
+
+    rclpy 7.1.6 (Jazzy) yields a callback it handed to its thread pool again, without waiting,
+    as long as no thread of the pool has started it (ros2/rclpy#1452, fixed upstream by
+    ros2/rclpy#1547); its spin loop then holds the GIL that the pool's threads need to start
+    it. With the driver's 50 Hz joint_states that kept the idle server at 86 to 95 % of a core,
+    and a plan_linear in the pool ran 10 to 30 times slower than alone. Here a callback is
+    handed to the pool once; yielded again before a thread started it, the spin waits for that
+    start (at most :data:`QUEUED_WAIT`) instead.
+    """
+
+    def __init__(self, num_threads: int, context: Any) -> None:
+        super().__init__(num_threads=num_threads, context=context)
+        self._queued: Dict[Any, threading.Event] = {}
+        self._queued_lock = threading.Lock()
+
+    def _spin_once_impl(
+        self, timeout_sec: Any = None, wait_condition: Callable[[], bool] = lambda: False
+    ) -> None:
+        try:
+            handler, _, _ = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+        except (
+            rclpy.executors.ExternalShutdownException,
+            rclpy.executors.ShutdownException,
+            rclpy.executors.TimeoutException,
+            rclpy.executors.ConditionReachedException,
+        ):
+            return
+        with self._queued_lock:
+            started = self._queued.get(handler)
+            queued = started is not None
+            if started is None:
+                started = self._queued[handler] = threading.Event()
+        if queued:  # handed to the pool already: wait for a thread to take it
+            started.wait(QUEUED_WAIT)
+            return
+
+        def run() -> None:
+            with self._queued_lock:
+                self._queued.pop(handler, None)
+            started.set()
+            handler()
+
+        self._executor.submit(run)
+        self._futures.append(handler)
+        for future in self._futures[:]:
+            if future.done():
+                self._futures.remove(future)
+                future.result()  # raise any exceptions
+
+
 def _drain(executor: rclpy.executors.Executor, timeout: float) -> None:
     """Wait (bounded) for the callbacks handed to the executor's threads, fetch their errors.
 
@@ -1014,9 +1068,7 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f"trajectory_server: error: {exc.summary}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    executor = rclpy.executors.MultiThreadedExecutor(
-        num_threads=EXECUTOR_THREADS, context=node.context
-    )
+    executor = _Executor(num_threads=EXECUTOR_THREADS, context=node.context)
     executor.add_node(node)
     try:
         while not stop.is_set() and node.context.ok():
