@@ -24,6 +24,7 @@ from hybrid_trajectory.server_goals import (
     FinalErrors,
     StampSequencer,
     Tolerances,
+    ToolPath,
     ToolRollMode,
     check_joint_goal,
     check_linear_goal,
@@ -373,6 +374,68 @@ def test_progress_and_time_left():
     assert progress(3.0, 2.0) == (1.0, 0.0)
     assert progress(-0.1, 0.0) == (0.0, 0.1)
     assert progress(0.0, 0.0) == (1.0, 0.0)
+
+
+def _line_path(length=0.2, duration=2.0, n=201):
+    """A straight path along y at constant speed, sampled at n times."""
+    t = np.linspace(0.0, duration, n)
+    points = np.zeros((n, 3))
+    points[:, 1] = length * t / duration
+    return ToolPath(t, points)
+
+
+def test_a_lagging_tool_on_the_path_has_no_deviation_and_the_lag_in_time_and_distance():
+    path = _line_path()  # 0.1 m/s
+    where = path.locate([0.0, 0.097, 0.0], at=1.0)  # the plan is at 0.1 m: 30 ms behind
+    assert where.deviation == pytest.approx(0.0, abs=1e-12)
+    assert where.lag == pytest.approx(0.03) and where.lag_distance == pytest.approx(0.003)
+    ahead = path.locate([0.0, 0.1015, 0.0], at=1.0)
+    assert ahead.lag == pytest.approx(-0.015) and ahead.lag_distance == pytest.approx(-0.0015)
+
+
+def test_a_tool_off_the_path_has_that_distance_and_no_lag():
+    path = _line_path()
+    where = path.locate([2e-6, 0.1, -1e-6], at=1.0)
+    assert where.deviation == pytest.approx(math.hypot(2e-6, 1e-6), rel=1e-9)
+    assert where.lag == pytest.approx(0.0, abs=1e-9)
+    # the old single number (distance to the planned position now) mixed both
+    both = path.locate([2e-6, 0.097, -1e-6], at=1.0)
+    assert both.deviation == pytest.approx(math.hypot(2e-6, 1e-6), rel=1e-6)
+    assert both.lag == pytest.approx(0.03)
+
+
+def test_beyond_the_ends_the_distance_is_to_the_end_point():
+    path = _line_path()
+    before = path.locate([0.0, -0.001, 0.0], at=-0.5)  # before the start: the plan is at 0
+    assert before.deviation == pytest.approx(0.001) and before.lag == pytest.approx(0.0)
+    after = path.locate([0.0, 0.2, 0.0], at=2.5)
+    assert after.deviation == pytest.approx(0.0) and after.lag == pytest.approx(0.0)
+
+
+def test_a_planned_joint_move_the_measured_joints_follow_late():
+    from hybrid_kinematics import load_robot
+    from hybrid_trajectory import plan_joints
+
+    robot = load_robot()
+    goal = robot.home_joints.copy()
+    goal[0] += 0.01
+    goal[3] += 0.3  # a curved tool0 path
+    plan = plan_joints(robot, robot.home_joints, goal)
+    path = ToolPath.of_plan(plan, robot.forward_many)
+    for t in np.linspace(0.2, plan.duration - 0.2, 7):
+        q, _ = plan.sample(t - 0.04)  # the drives 40 ms behind the plan
+        where = path.locate(robot.forward(q)[:3, 3], at=t)
+        assert where.deviation < 1e-6  # chords of 2 ms samples on a curved path
+        assert where.lag == pytest.approx(0.04, abs=1e-3)
+
+
+def test_a_path_needs_matching_finite_samples():
+    with pytest.raises(ValueError, match="differ"):
+        ToolPath([0.0, 1.0], np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="no finite"):
+        ToolPath([0.0], [[float("nan")] * 3])
+    path = ToolPath([0.0, 1.0, 2.0], [[0, 0, 0], [float("nan")] * 3, [0, 1, 0]])
+    assert len(path.times) == 2  # the sample whose forward kinematics failed is left out
 
 
 def test_stamps_are_unique_and_increasing_across_threads():

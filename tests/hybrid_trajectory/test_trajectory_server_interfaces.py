@@ -7,7 +7,7 @@ pytest.importorskip("hybrid_interfaces")
 from hybrid_interfaces.action import MoveJoints, MoveLinear  # noqa: E402
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 from hybrid_interfaces.srv import PlanLinear  # noqa: E402
-from hybrid_trajectory.server_goals import ERROR_CODES, ToolRollMode  # noqa: E402
+from hybrid_trajectory.server_goals import ERROR_CODES, FeedbackState, ToolRollMode  # noqa: E402
 from hybrid_trajectory.server_tracking import MotionState  # noqa: E402
 
 
@@ -66,13 +66,20 @@ def test_feedback_and_result_fields():
     for action in (MoveLinear, MoveJoints):
         fb = action.Feedback.get_fields_and_field_types()
         assert fb == {
+            "state": "uint8",
             "progress": "double",
             "time_left": "double",
             "desired": "sensor_msgs/JointState",
             "measured": "sensor_msgs/JointState",
-            "tool_position_error": "double",
+            "path_deviation": "double",
+            "path_lag": "double",
+            "path_lag_distance": "double",
             "trajectory_seq": "uint32",
         }
+        states = {
+            n[len("STATE_") :]: v for n, v in _int_constants(action.Feedback, "STATE_").items()
+        }
+        assert states == {s.name: int(s) for s in FeedbackState}
         res = action.Result.get_fields_and_field_types()
         assert res["error_code"] == "int32" and res["joint_error"] == "sequence<double>"
         assert {"message", "tool_position_error", "tool_orientation_error"} <= set(res)

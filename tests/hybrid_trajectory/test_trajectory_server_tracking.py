@@ -11,6 +11,7 @@ from hybrid_trajectory.server_tracking import (
     Outcome,
     StatusView,
     TrajectoryTracker,
+    driver_conflict,
     verdict,
 )
 
@@ -157,7 +158,8 @@ def test_a_superseded_trajectory_is_preempted():
 
 
 def test_a_refusal_is_retried_once_when_nothing_was_sent_and_the_driver_can_move():
-    refused = _ended(MotionState.REJECTED, "segment the start -> point 3", started=False)
+    reason = "joint 'leg_a' segment the start (the current position) -> point 3: ..."
+    refused = _ended(MotionState.REJECTED, reason, started=False)
     assert verdict(refused, may_retry=True).retry
     assert not verdict(refused, may_retry=False).retry
     assert verdict(refused, may_retry=False).code == ErrorCode.DRIVER_REJECTED
@@ -182,3 +184,115 @@ def test_the_trajectorys_time_follows_a_late_start_of_the_drives():
     other = TrajectoryTracker(OTHER)
     other.update(late)  # about another trajectory: not ours to follow
     assert other.start_late == 0.0
+
+
+# ------------------------------------------------------------- which refusals are retried
+def _driver_refusal(offset_s=0.0, dy=0.05):
+    """The server's plan of home -> home + dy along y, and the driver's own REJECTED reason for
+    it started ``-offset_s`` late (epos2_driver's check, as its node runs it), ``None`` when
+    the driver accepts it.
+    """
+    from epos2_driver.errors import TrajectoryRejected
+    from epos2_driver.motion import TrajectoryIdentity, rejected_status
+    from epos2_driver.trajectory_check import TrajectoryCheckOptions
+    from epos2_driver.trajectory_plan import StartState, plan_trajectory
+    from epos2_driver.units import axis_scalings
+    from hybrid_kinematics import load_robot
+    from hybrid_trajectory import plan_linear
+
+    robot = load_robot()
+    start_T = robot.forward(robot.home_joints)
+    goal_T = start_T.copy()
+    goal_T[1, 3] += dy
+    plan = plan_linear(robot, start_T, goal_T, seed=robot.home_joints, acceleration_scaling=0.8)
+    axes = axis_scalings(robot.description)
+    rest = StartState.at_rest([a.position_to_counts(q) for a, q in zip(axes, plan.start)])
+    try:
+        plan_trajectory(
+            robot.joint_names,
+            plan.times,
+            plan.positions,
+            plan.velocities,
+            axes,
+            robot.description.joint_limits,
+            start=rest,
+            offset_s=offset_s,
+            check=TrajectoryCheckOptions(check_acceleration_limits=True),  # the driver's
+        )
+    except TrajectoryRejected as exc:
+        return plan, rejected_status(str(exc), TrajectoryIdentity(1)).reason
+    return plan, None
+
+
+@pytest.mark.parametrize(
+    "late, text",
+    [
+        (0.005, "segment the start (the current position) -> point 1"),
+        (0.01, "segment point 1 -> point 2"),  # late by one knot: point 1 stands for the start
+        (0.02, "segment point 2 -> point 3"),
+        (0.3, "point 30: first position"),
+        (5.0, "trajectory ends in the past"),
+    ],
+)
+def test_a_refusal_for_a_late_start_is_retried(late, text):
+    plan, reason = _driver_refusal(offset_s=-late)
+    assert reason is not None and text in reason, reason
+    refused = _ended(MotionState.REJECTED, reason, started=False)
+    v = verdict(refused, may_retry=True, point_times=plan.times)
+    assert v.retry and v.code == ErrorCode.DRIVER_REJECTED, reason
+
+
+def test_a_refusal_that_a_later_start_cannot_change_is_not_retried():
+    # The issue's goal: leg_a to 0.346 m, beyond the drives' count limits (0.339 m).
+    plan, reason = _driver_refusal(dy=0.15)
+    if reason is None:  # pragma: no cover - the planner refuses it itself (effective limits)
+        pytest.skip("the planner keeps this goal inside the count limits")
+    assert "outside the count limits" in reason, reason
+    refused = _ended(MotionState.REJECTED, reason, started=False)
+    v = verdict(refused, may_retry=True, point_times=plan.times)
+    assert not v.retry and v.code == ErrorCode.DRIVER_REJECTED
+    assert v.message == f"the driver refused the trajectory: {reason}"
+
+
+@pytest.mark.parametrize(
+    "reason",
+    [
+        "trajectory refused: leg_a, leg_b not referenced (after power-up an ...)",
+        "trajectory refused: the drives are homing (~/home); wait for its end",
+        "trajectory refused: the motion was halted while it was planned",
+        "trajectory rejected: trajectory has 20000 points, more than the 10000 the driver accepts",
+        "trajectory rejected: joint 'leg_a' point 0: first position 0.31 m is 400 qc from the "
+        "current position (tolerance 100 qc; the drives cannot jump)",
+        # a segment well after the driver's largest set-up allowance: not a skip at the start
+        "trajectory rejected: joint 'leg_a' segment point 180 -> point 181: the interpolating "
+        "cubic accelerates at 0.114 m/s^2, above the joint acceleration limit 0.1",
+    ],
+)
+def test_other_refusals_are_not_retried(reason):
+    times = [0.01 * k for k in range(300)]
+    refused = _ended(MotionState.REJECTED, reason, started=False)
+    v = verdict(refused, may_retry=True, point_times=times)
+    assert not v.retry and v.code == ErrorCode.DRIVER_REJECTED
+
+
+# ------------------------------------------------------------- a second driver on the graph
+TRAJ, STATUS = "/epos2_driver/joint_trajectory", "/epos2_driver/motion_status"
+
+
+def test_one_driver_and_observers_are_no_conflict():
+    # the driver, and a bag recorder and `ros2 topic echo` (they publish no robot state)
+    subscribers = [("/epos2_driver", True), ("/bag_record", False), ("/echo", False)]
+    assert driver_conflict(TRAJ, subscribers, STATUS, ["/epos2_driver"]) == ""
+    assert driver_conflict(TRAJ, [], STATUS, []) == ""  # no driver: not this check's business
+
+
+def test_a_second_driver_on_the_trajectory_topic_is_a_conflict_naming_both():
+    subscribers = [("/epos2_driver", True), ("/epos2_driver", True), ("/bag_record", False)]
+    text = driver_conflict(TRAJ, subscribers, STATUS, ["/epos2_driver"])
+    assert text.startswith(f"2 drivers subscribe to {TRAJ} (/epos2_driver, /epos2_driver)")
+    assert "nothing was moved" in text and "/bag_record" not in text
+
+
+def test_a_second_publisher_of_the_statuses_is_a_conflict():
+    text = driver_conflict(TRAJ, [("/epos2_driver", True)], STATUS, ["/epos2_driver", "/bag_play"])
+    assert text.startswith(f"2 nodes publish {STATUS} (/bag_play, /epos2_driver)")

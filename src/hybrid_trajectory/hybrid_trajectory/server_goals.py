@@ -13,8 +13,9 @@ result's error code; keeping the rules here makes every one of them unit-testabl
 * :func:`linear_plan_arguments`: the arguments of ``plan_linear`` for a checked goal and a
   start state (relative goals, tool-roll modes);
 * :func:`final_errors` and :class:`Tolerances`: the measured end of a motion against its goal;
-* :func:`progress`: feedback's progress and time left; :class:`StampSequencer`: a unique,
-  increasing ``header.stamp`` per published trajectory.
+* :func:`progress`: feedback's progress and time left; :class:`ToolPath`: where a measured
+  tool0 is on the planned path (feedback's path deviation and lag); :class:`StampSequencer`:
+  a unique, increasing ``header.stamp`` per published trajectory.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from .server_parameters import ServerConfig, whole_milliseconds
 
 __all__ = [
     "ErrorCode",
+    "FeedbackState",
     "ToolRollMode",
     "LinearGoal",
     "JointGoal",
@@ -68,6 +70,9 @@ __all__ = [
     "rotation_angle",
     "final_errors",
     "progress",
+    "PathPosition",
+    "ToolPath",
+    "PATH_STEP",
     "split_stamp",
     "code_name",
     "ERROR_CODES",
@@ -109,6 +114,15 @@ class ErrorCode(enum.IntEnum):
     DRIVER_FAULT = -114
     DRIVER_REJECTED = -115
     HALTED = -116
+    DRIVER_CONFLICT = -117
+
+
+class FeedbackState(enum.IntEnum):
+    """The ``state`` of MoveLinear and MoveJoints feedback (their ``STATE_*`` values)."""
+
+    PLANNING = 1
+    STARTING = 2
+    MOVING = 3
 
 
 class ToolRollMode(enum.IntEnum):
@@ -605,6 +619,95 @@ def progress(elapsed: float, duration: float) -> Tuple[float, float]:
     if duration <= 0.0:
         return (1.0 if elapsed >= 0.0 else 0.0), max(-elapsed, 0.0)
     return min(max(elapsed / duration, 0.0), 1.0), max(duration - elapsed, 0.0)
+
+
+#: s. Time step of the samples of tool0's planned path (:class:`ToolPath`), as the planner's
+#: validation samples it; longer for a motion that would need more than :data:`PATH_SAMPLES`.
+PATH_STEP = 0.002
+#: Most samples of a :class:`ToolPath`.
+PATH_SAMPLES = 20000
+
+
+@dataclass(frozen=True)
+class PathPosition:
+    """Where a measured tool0 position is on the planned path.
+
+    Attributes:
+        deviation: m, its distance from the path.
+        lag: s, the plan's time now minus the time of the path point closest to it (negative:
+            ahead of the plan).
+        lag_distance: m, the path's length from that closest point to the planned position
+            now (negative: ahead).
+    """
+
+    deviation: float
+    lag: float
+    lag_distance: float
+
+
+class ToolPath:
+    """tool0's planned path, sampled in time, and where a measured position is on it.
+
+    The path is the polyline through tool0's planned positions at ``times`` (straight between
+    samples: at the :data:`PATH_STEP` of the planner's validation a chord is within a few
+    nanometres of the path on the paper's line). A measured position is projected on every
+    segment; the nearest point gives the distance from the path, and its time and path length
+    the lag behind the plan.
+
+    Args:
+        times: (M,) increasing sample times from the motion's start, s.
+        points: (M, 3) tool0's planned positions at those times, m (rows that are not finite,
+            e.g. a forward kinematics that did not converge, are left out).
+
+    Raises:
+        ValueError: shapes that differ, or no finite sample.
+    """
+
+    def __init__(self, times: Any, points: Any) -> None:
+        t = np.asarray(times, dtype=float)
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if t.shape != (p.shape[0],):
+            raise ValueError(f"times {t.shape} and points {p.shape} differ")
+        finite = np.isfinite(t) & np.all(np.isfinite(p), axis=1)
+        if not finite.any():
+            raise ValueError("no finite sample of the path")
+        self.times, self.points = t[finite], p[finite]
+        self._segments = np.diff(self.points, axis=0)
+        self._length2 = np.einsum("ij,ij->i", self._segments, self._segments)
+        self.arc = np.concatenate(([0.0], np.cumsum(np.sqrt(self._length2))))
+
+    @classmethod
+    def of_plan(cls, plan: Any, forward_many: Any) -> ToolPath:
+        """The path of a :class:`~hybrid_trajectory.plan.Plan`.
+
+        tool0 of the drives' interpolation of its knots (``plan.sample``) through
+        ``forward_many`` (``(M, 7)`` joints to ``(M, 4, 4)`` poses, ``robot.forward_many``).
+        """
+        duration = float(plan.duration)
+        n = max(1, min(int(math.ceil(duration / PATH_STEP)), PATH_SAMPLES))
+        times = np.linspace(0.0, duration, n + 1)
+        q, _ = plan.sample(times)
+        return cls(times, np.asarray(forward_many(q))[:, :3, 3])
+
+    def locate(self, position: Any, at: float) -> PathPosition:
+        """Where ``position`` (m) is, against the planned position at time ``at`` (s)."""
+        p = np.asarray(position, dtype=float)
+        t = min(max(float(at), float(self.times[0])), float(self.times[-1]))
+        along = float(np.interp(t, self.times, self.arc))
+        if self._segments.shape[0] == 0:
+            return PathPosition(
+                float(np.linalg.norm(p - self.points[0])), t - self.times[0], along
+            )
+        offset = p - self.points[:-1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.einsum("ij,ij->i", offset, self._segments) / self._length2
+        u = np.clip(np.nan_to_num(u, nan=0.0), 0.0, 1.0)
+        nearest = self.points[:-1] + u[:, None] * self._segments
+        distance = np.linalg.norm(p - nearest, axis=1)
+        i = int(np.argmin(distance))
+        t_near = self.times[i] + u[i] * (self.times[i + 1] - self.times[i])
+        s_near = self.arc[i] + u[i] * (self.arc[i + 1] - self.arc[i])
+        return PathPosition(float(distance[i]), float(t - t_near), float(along - s_near))
 
 
 class StampSequencer:

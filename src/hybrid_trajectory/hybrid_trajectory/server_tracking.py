@@ -15,14 +15,17 @@ drive. :class:`DriverMonitor` keeps the latest status and whether the drives are
 
 :func:`verdict` turns how a trajectory ended into the goal's result code (or "judge the end by
 the tolerances", or "publish it once more"). The statuses are read through :class:`StatusView`
-(plain values), so the rules are unit-tested without ROS messages.
+(plain values), so the rules are unit-tested without ROS messages. :func:`driver_conflict`
+says, from the ROS graph's endpoints of the driver's topics, whether a second driver (or a bag
+replaying statuses) shares them.
 """
 
 from __future__ import annotations
 
 import enum
+import re
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Optional, Sequence, Tuple
 
 from hybrid_interfaces.msg import MotionStatus  # type: ignore[import-untyped]
 
@@ -36,6 +39,11 @@ __all__ = [
     "DriverMonitor",
     "Verdict",
     "verdict",
+    "STATE_TYPES",
+    "driver_conflict",
+    "MAX_SKIPPED",
+    "CURABLE_REFUSALS",
+    "later_start_can_cure",
 ]
 
 
@@ -224,6 +232,48 @@ class DriverMonitor:
         return bool(self.fault_reason)
 
 
+#: s. A refusal about the start of the driver's curve is put down to a late start only for a
+#: point due this soon after the trajectory's start: the driver's largest set-up allowance
+#: (1 s, docs/driver.md §8.1) plus 0.5 s for the trajectory's way to the driver.
+MAX_SKIPPED = 1.5
+#: Texts of the driver's refusals (REJECTED reasons) that a later start cures whatever the
+#: points (see :func:`later_start_can_cure`).
+CURABLE_REFUSALS = ("ends in the past", "into the running motion in time")
+_START_SEGMENT = "segment the start ("
+_AT_START = re.compile(r"segment point (\d+) -> |point (\d+): first position")
+
+
+def later_start_can_cure(reason: str, point_times: Optional[Any] = None) -> bool:
+    """The driver refused a trajectory for ``reason``: would a later start cure it?
+
+    The driver starts the drives at the receive time plus its set-up allowance (docs/driver.md
+    §8.1) and skips the points due before then. When the allowance is longer than the stamp's
+    lead, that gives these refusals, which a trajectory stamped further ahead does not meet:
+
+    * ``ends in the past``: every point was due before the drives could start;
+    * ``into the running motion in time``: no splice point of the running motion was free;
+    * ``segment the start (...) -> point k``: the segment from the drives' start state to the
+      first point still ahead is too steep (the points before it were skipped);
+    * ``segment point k -> point k+1`` or ``point k: first position ... cannot jump`` with
+      k > 0: point k fell on the start (a late start by about k knots), and the first segment
+      from there is too steep or point k is off the drives' position. Point k must be due
+      within :data:`MAX_SKIPPED` of the start (``point_times``: the trajectory's
+      ``time_from_start`` of every point; ``None``: any k).
+
+    Every other refusal (count or joint limits, velocities, the number of points, joint names,
+    axes not referenced, homing, a halt) is the same however late the trajectory starts.
+    """
+    if any(text in reason for text in CURABLE_REFUSALS) or _START_SEGMENT in reason:
+        return True
+    match = _AT_START.search(reason)
+    if match is None:
+        return False
+    k = int(match.group(1) or match.group(2))
+    if k <= 0:
+        return False
+    return point_times is None or (k < len(point_times) and point_times[k] <= MAX_SKIPPED)
+
+
 @dataclass(frozen=True)
 class Verdict:
     """What a goal's result is, once the driver ended its trajectory.
@@ -232,7 +282,8 @@ class Verdict:
         code: the result code; ``None`` for FINISHED (the goal tolerances decide).
         message: the result's message ("" for FINISHED).
         retry: the driver refused the trajectory before sending any of it, for a reason a
-            later start can cure: publish it once more, stamped further ahead.
+            later start can cure (:func:`later_start_can_cure`): publish it once more,
+            stamped further ahead.
     """
 
     code: Optional[ErrorCode]
@@ -246,6 +297,7 @@ def verdict(
     preempted_by: str = "",
     faulted: bool = False,
     may_retry: bool = False,
+    point_times: Optional[Any] = None,
 ) -> Verdict:
     """The result of an ended trajectory (``tracker.done``).
 
@@ -254,13 +306,16 @@ def verdict(
         preempted_by: the id of the goal that preempted this one, "" if none did.
         faulted: the drives are in fault now (the driver monitor's view).
         may_retry: a refusal may still be answered by publishing the trajectory again.
+        point_times: the trajectory's ``time_from_start`` of every point (for
+            :func:`later_start_can_cure`).
 
     Returns:
         PREEMPTED when preempted (whatever the driver said); FINISHED: no code; FAULT:
         DRIVER_FAULT; HALTED: HALTED; REPLACED or superseded by a trajectory not from this
         goal: PREEMPTED; REJECTED: DRIVER_FAULT while in fault, DRIVER_NOT_ACTIVE when the
-        driver says it is not active, a retry when ``may_retry`` and nothing was sent, else
-        DRIVER_REJECTED. Messages carry the driver's reason.
+        driver says it is not active, a retry when ``may_retry``, nothing was sent and a later
+        start can cure the reason (:func:`later_start_can_cure`), else DRIVER_REJECTED.
+        Messages carry the driver's reason.
     """
     final = tracker.final
     reason = final.reason if final is not None else ""
@@ -284,6 +339,50 @@ def verdict(
         return Verdict(ErrorCode.DRIVER_FAULT, refused)
     if "not active" in reason:
         return Verdict(ErrorCode.DRIVER_NOT_ACTIVE, refused)
-    if may_retry and not tracker.started:
+    if may_retry and not tracker.started and later_start_can_cure(reason, point_times):
         return Verdict(ErrorCode.DRIVER_REJECTED, refused, retry=True)
     return Verdict(ErrorCode.DRIVER_REJECTED, refused)
+
+
+#: Message types a driver publishes (its motion status, its joint states): a subscriber of the
+#: trajectory topic whose node publishes one of them is a driver; one that publishes neither
+#: (a bag recorder, ``ros2 topic echo``, a plot) only observes.
+STATE_TYPES = ("hybrid_interfaces/msg/MotionStatus", "sensor_msgs/msg/JointState")
+
+
+def driver_conflict(
+    trajectory_topic: str,
+    subscribers: Sequence[Tuple[str, bool]],
+    status_topic: str,
+    status_publishers: Sequence[str],
+) -> str:
+    """Why the driver's topics are shared ("" when they are not).
+
+    Args:
+        trajectory_topic: the driver's trajectory topic (resolved name).
+        subscribers: its subscriptions on the graph: the node's full name and whether that
+            node publishes one of :data:`STATE_TYPES` (a driver).
+        status_topic: the driver's motion status topic (resolved name).
+        status_publishers: the full names of the nodes that publish it.
+
+    Returns:
+        One line naming the topic and the nodes when more than one driver subscribes to the
+        trajectory topic, or more than one node publishes the statuses (a second driver, or a
+        bag replaying them): a trajectory would then move every robot that listens, and
+        statuses of another robot would be read as this one's.
+    """
+    problems = []
+    drivers = sorted(name for name, is_driver in subscribers if is_driver)
+    if len(drivers) > 1:
+        problems.append(
+            f"{len(drivers)} drivers subscribe to {trajectory_topic} ({', '.join(drivers)})"
+        )
+    if len(status_publishers) > 1:
+        publishers = ", ".join(sorted(status_publishers))
+        problems.append(f"{len(status_publishers)} nodes publish {status_topic} ({publishers})")
+    if not problems:
+        return ""
+    return (
+        f"{'; '.join(problems)}: a second stack or a bag replay on this ROS domain? Give each "
+        "robot its own namespace or ROS_DOMAIN_ID; nothing was moved"
+    )

@@ -73,11 +73,13 @@ from . import JOINT_TIME_LAWS, LINEAR_TIME_LAWS, Plan, PlanningError, plan_joint
 from .errors import GoalError, _Canceled, _Preempted, _Refused, _ShuttingDown
 from .server_goals import (
     ErrorCode,
+    FeedbackState,
     FinalErrors,
     JointGoal,
     LinearGoal,
     StampSequencer,
     Tolerances,
+    ToolPath,
     check_joint_goal,
     check_linear_goal,
     code_name,
@@ -89,7 +91,15 @@ from .server_goals import (
     start_joints,
 )
 from .server_parameters import SERVER_PARAMETERS, ServerConfig
-from .server_tracking import DriverMonitor, Outcome, StatusView, TrajectoryTracker, verdict
+from .server_tracking import (
+    STATE_TYPES,
+    DriverMonitor,
+    Outcome,
+    StatusView,
+    TrajectoryTracker,
+    driver_conflict,
+    verdict,
+)
 
 __all__ = ["TrajectoryServer", "EXIT_BAD_PARAMETERS", "main"]
 
@@ -107,11 +117,15 @@ STANDSTILL_FRACTION = 0.1
 STANDSTILL_MESSAGES = 3
 #: Longest wait for the drives to stand still after a stop, s.
 STANDSTILL_TIMEOUT = 2.0
+#: m or rad. The move planned with every time law at start-up (:meth:`_warm_up`): 10 mm of
+#: tool0 along y from home, 10 mrad of wrist_1.
+WARM_UP_MOVE = 0.01
 #: Longest wait of the executor's spin for a thread of its pool to start a callback, s.
 QUEUED_WAIT = 0.05
 #: Longest wait for the running goals to end once the server shuts down, s.
 SHUTDOWN_WAIT = 3.0
-#: A trajectory the driver refused (REJECTED: nothing of it was sent) is published again
+#: A trajectory the driver refused (REJECTED: nothing of it was sent) for a reason a later
+#: start cures (:func:`~.server_tracking.later_start_can_cure`) is published again
 #: (refusal_retries times at most), stamped this many times further ahead each time: the
 #: driver skips the points due within its set-up allowance (0.3 s, or 1.5 times its last
 #: set-up, at most 1 s) and rejects the jump that makes.
@@ -197,6 +211,10 @@ class _GoalRun:
         self.tracker: Optional[TrajectoryTracker] = None
         self.done = threading.Event()
         self.started = time.monotonic()
+        #: PLANNING until its trajectory is published (the planning feedback's timer reads
+        #: it), then STARTING / MOVING; None once the goal ended.
+        self.state: Optional[FeedbackState] = FeedbackState.PLANNING
+        self.feedback_lock = threading.Lock()
 
     @property
     def preempted(self) -> bool:
@@ -210,6 +228,7 @@ class _Motion:
     plan: Plan
     goal_q: np.ndarray
     goal_T: np.ndarray  # noqa: N815 (the paper's symbol, as everywhere in the workspace)
+    path: Optional[ToolPath] = None  # tool0's planned path, made for the first feedback
 
 
 class TrajectoryServer(Node):
@@ -268,7 +287,7 @@ class TrajectoryServer(Node):
             reliable,
             callback_group=self._io_group,
         )
-        self.create_subscription(
+        self._status_sub = self.create_subscription(
             MotionStatus,
             cfg.motion_status_topic,
             self._on_status,
@@ -282,6 +301,7 @@ class TrajectoryServer(Node):
         self._get_state = self.create_client(
             GetState, cfg.driver_state_service, callback_group=self._io_group
         )
+        self._warm_up()  # before the actions and plan_linear are offered
         self._actions = [
             ActionServer(
                 self,
@@ -300,11 +320,47 @@ class TrajectoryServer(Node):
         self.create_service(
             PlanLinear, "~/plan_linear", self._on_plan_linear, callback_group=self._plan_group
         )
+        self.create_timer(
+            1.0 / cfg.feedback_rate, self._planning_feedback, callback_group=self._io_group
+        )
         name = self.get_fully_qualified_name()
         self.get_logger().info(
             f"serving {name}/move_linear, {name}/move_joints and {name}/plan_linear for "
             f"'{self.robot.description.robot_name}'; driver: {cfg.trajectory_topic}, "
             f"{cfg.motion_status_topic}, {cfg.halt_service}, {cfg.driver_state_service}"
+        )
+
+    def _warm_up(self) -> None:
+        """Plan a short move with every time law once, so that no goal pays for the first one.
+
+        The first plan of a process imports toppra (which imports matplotlib, 0.3 to 1 s) and
+        ruckig and fills numpy's and scipy's caches; without this the first goal or
+        plan_linear waited for it. A failure (a robot description whose home pose cannot move
+        10 mm) is logged; goals plan as before.
+        """
+        start = time.perf_counter()
+        q0 = np.array(self.robot.home_joints, dtype=float)
+        try:
+            T0 = self.robot.forward(q0)
+            T1 = T0.copy()
+            T1[1, 3] += WARM_UP_MOVE
+            q1 = q0.copy()
+            q1[3] += WARM_UP_MOVE
+            plans = [
+                plan_linear(self.robot, T0, T1, time_law=law, seed=q0) for law in LINEAR_TIME_LAWS
+            ]
+            plans += [plan_joints(self.robot, q0, q1, time_law=law) for law in JOINT_TIME_LAWS]
+            for plan in plans:
+                plan.to_joint_trajectory()
+                ToolPath.of_plan(plan, self.robot.forward_many)
+        except (PlanningError, KinematicsError, ValueError) as exc:
+            self.get_logger().warning(
+                f"warm-up plan from home failed ({exc}); goals plan as usual"
+            )
+            return
+        self.get_logger().debug(
+            f"warm-up: {len(plans)} plans ({', '.join(LINEAR_TIME_LAWS + JOINT_TIME_LAWS)}) in "
+            f"{time.perf_counter() - start:.2f} s"
         )
 
     # ------------------------------------------------------------------ inputs
@@ -330,6 +386,27 @@ class TrajectoryServer(Node):
     def _wake(self) -> None:
         with self._status_cond:
             self._status_cond.notify_all()
+
+    # ------------------------------------------------------------------ planning feedback
+    def _planning_feedback(self) -> None:
+        """The timer at feedback_rate: feedback for every goal still planning."""
+        with self._lock:
+            runs = [r for r in self._runs if r.state is FeedbackState.PLANNING]
+        for run in runs:
+            self._send_planning(run)
+
+    def _send_planning(self, run: _GoalRun) -> None:
+        """One STATE_PLANNING feedback of ``run``, unless it published its trajectory."""
+        fb = run.action_type.Feedback()
+        fb.state = int(FeedbackState.PLANNING)
+        fb.time_left = -1.0
+        fb.path_deviation = -1.0
+        latest = self._joint_states.latest()
+        if latest is not None:
+            fb.measured = latest.msg
+        with run.feedback_lock:
+            if run.state is FeedbackState.PLANNING:
+                run.handle.publish_feedback(fb)
 
     # ------------------------------------------------------------------ shutdown
     def shut_down(self) -> None:
@@ -367,13 +444,40 @@ class TrajectoryServer(Node):
             )
         return future.result()
 
-    def _check_driver(self) -> None:
-        """The driver is active and its drives are not in fault.
+    def _check_unique_driver(self) -> None:
+        """One driver on the driver's topics (the ROS graph as this node sees it now).
 
         Raises:
-            GoalError: DRIVER_NOT_ACTIVE (no state service, not active, no motion status),
+            GoalError: DRIVER_CONFLICT naming the topic and the nodes (:func:`driver_conflict`).
+        """
+        trajectory_topic = self._trajectory_pub.topic_name
+        subscribers = [
+            (_full_name(info), self._publishes_state(info.node_name, info.node_namespace))
+            for info in self.get_subscriptions_info_by_topic(trajectory_topic)
+        ]
+        status_topic = self._status_sub.topic_name
+        publishers = [_full_name(i) for i in self.get_publishers_info_by_topic(status_topic)]
+        problem = driver_conflict(trajectory_topic, subscribers, status_topic, publishers)
+        if problem:
+            raise GoalError(ErrorCode.DRIVER_CONFLICT, problem)
+
+    def _publishes_state(self, node_name: str, node_namespace: str) -> bool:
+        """The node publishes a driver's state (:data:`STATE_TYPES`): it is a driver."""
+        try:
+            topics = self.get_publisher_names_and_types_by_node(node_name, node_namespace)
+        except Exception:  # the node left the graph meanwhile (rclpy's NodeNameNonExistentError)
+            return False
+        return any(t in STATE_TYPES for _, types in topics for t in types)
+
+    def _check_driver(self) -> None:
+        """One driver on its topics, active, and its drives are not in fault.
+
+        Raises:
+            GoalError: DRIVER_CONFLICT (a second driver or a bag replay on the driver's
+                topics), DRIVER_NOT_ACTIVE (no state service, not active, no motion status),
                 DRIVER_FAULT (the latest FAULT was not recovered from).
         """
+        self._check_unique_driver()
         state = self._call(self._get_state, GetState.Request(), "nothing was moved")
         current = state.current_state
         if current.id != State.PRIMARY_STATE_ACTIVE:
@@ -425,6 +529,8 @@ class TrajectoryServer(Node):
         return self._stamps.next(now + int(round(ahead * 1e9)))
 
     def _wait_subscriber(self) -> None:
+        """Wait for the driver's subscription; check (again) that it is the only driver."""
+        self._check_unique_driver()
         deadline = time.monotonic() + self.config.driver_timeout
         while self._trajectory_pub.get_subscription_count() == 0:
             if time.monotonic() > deadline:
@@ -628,6 +734,7 @@ class TrajectoryServer(Node):
     ) -> Any:
         """Run one goal to its end; the goal handle is always terminated, nothing raises."""
         run = _GoalRun(goal_handle, action, action_type)
+        self._send_planning(run)  # at once: the client knows the goal is being planned
         with self._lock:
             self._runs.add(run)
         result = action_type.Result()
@@ -651,6 +758,8 @@ class TrajectoryServer(Node):
             result.message = f"internal error: {type(exc).__name__}: {exc}"
             self.get_logger().error(f"{action} goal {run.id}: {result.message}")
         finally:
+            with run.feedback_lock:
+                run.state = None
             self._unregister(run.tracker)
             with self._lock:
                 if self._owner is run:
@@ -783,6 +892,8 @@ class TrajectoryServer(Node):
             tracker = TrajectoryTracker(stamp)
             self._register(tracker)
             run.tracker = tracker
+            with run.feedback_lock:
+                run.state = FeedbackState.STARTING
             self._trajectory_pub.publish(msg)
         self.get_logger().info(
             f"{run.action} goal {run.id}: {len(plan)} knots over {plan.duration:.3f} s "
@@ -856,21 +967,25 @@ class TrajectoryServer(Node):
         fb = run.action_type.Feedback()
         now = self.get_clock().now()
         elapsed = tracker.elapsed(now.nanoseconds)
+        fb.state = int(FeedbackState.MOVING if elapsed >= 0.0 else FeedbackState.STARTING)
         fb.progress, fb.time_left = progress(elapsed, plan.duration)
-        q_des, qd_des = plan.sample(min(max(elapsed, 0.0), plan.duration))
+        t = min(max(elapsed, 0.0), plan.duration)
+        q_des, qd_des = plan.sample(t)
         fb.desired.header.stamp = now.to_msg()
         fb.desired.name = list(self._joint_names)
         fb.desired.position = [float(v) for v in q_des]
         fb.desired.velocity = [float(v) for v in qd_des]
-        fb.tool_position_error = -1.0
+        fb.path_deviation = -1.0
         latest = self._joint_states.latest()
         if latest is not None:
             fb.measured = latest.msg
             if latest.q is not None:
                 try:
-                    p_meas = self.robot.forward(latest.q)[:3, 3]
-                    p_des = self.robot.forward(q_des)[:3, 3]
-                    fb.tool_position_error = float(np.linalg.norm(p_meas - p_des))
+                    if motion.path is None:
+                        motion.path = ToolPath.of_plan(plan, self.robot.forward_many)
+                    where = motion.path.locate(self.robot.forward(latest.q)[:3, 3], t)
+                    fb.path_deviation = where.deviation
+                    fb.path_lag, fb.path_lag_distance = where.lag, where.lag_distance
                 except KinematicsError:
                     pass
         fb.trajectory_seq = tracker.seq
@@ -920,12 +1035,19 @@ class TrajectoryServer(Node):
         """The result of a trajectory the driver ended (``tracker.outcome`` set).
 
         Raises:
-            _Refused: REJECTED (nothing of it was sent), while the driver is active and not in
-                fault, and ``may_retry``.
+            _Refused: REJECTED (nothing of it was sent) for a reason a later start cures
+                (:func:`~.server_tracking.later_start_can_cure`), while the driver is active
+                and not in fault, and ``may_retry``.
         """
         with self._status_cond:
             faulted = self._monitor.faulted
-        end = verdict(tracker, preempted_by=run.preempted_by, faulted=faulted, may_retry=may_retry)
+        end = verdict(
+            tracker,
+            preempted_by=run.preempted_by,
+            faulted=faulted,
+            may_retry=may_retry,
+            point_times=motion.plan.times,
+        )
         if end.retry:
             raise _Refused(end.message)
         if end.code is not None:
@@ -961,6 +1083,12 @@ class TrajectoryServer(Node):
         result.error_code = int(ErrorCode.PREEMPTED)
         result.message = f"canceled: {'; '.join(halted)}; driver {driver}"
         return "canceled"
+
+
+def _full_name(info: Any) -> str:
+    """The full name of the node of a graph endpoint (``TopicEndpointInfo``)."""
+    ns = info.node_namespace.rstrip("/")
+    return f"{ns}/{info.node_name}"
 
 
 # ---------------------------------------------------------------------------------- main
