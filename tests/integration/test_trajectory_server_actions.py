@@ -40,6 +40,7 @@ from hybrid_kinematics import load_robot  # noqa: E402
 from hybrid_trajectory.server_goals import rotation_angle  # noqa: E402
 
 R = MoveLinear.Result
+FB = MoveLinear.Feedback
 #: The server's shipped goal tolerances (config/trajectory_server.yaml).
 POSITION_TOLERANCE = 5e-4
 ORIENTATION_TOLERANCE = 5e-3
@@ -150,22 +151,31 @@ def test_the_papers_line_ends_at_each_goal(stack):
         finished = [s for s in client.statuses[n:] if s.state == MotionStatus.FINISHED]
         assert [s.trajectory_seq for s in finished] == [run.result.trajectory_seq]
         assert run.result.duration > 0.0
-        # Feedback: progress 0..1 never backwards, the desired and measured joints.
+        # Feedback: PLANNING at once, then STARTING, MOVING; progress 0..1 never backwards.
         fb = run.feedback
         assert len(fb) >= 5 * run.result.duration
-        progress = [f.progress for f in fb]
+        assert fb[0].state == FB.STATE_PLANNING and fb[0].time_left == -1.0
+        assert fb[0].path_deviation == -1.0 and not fb[0].desired.name
+        states = [f.state for f in fb]
+        assert states == sorted(states) and states[-1] == FB.STATE_MOVING, states
+        planned = [f for f in fb if f.state != FB.STATE_PLANNING]
+        progress = [f.progress for f in planned]
         assert progress == sorted(progress) and 0.0 <= progress[0] and progress[-1] >= 0.8
-        # the start delay comes on top: 0.4 s, up to 1.6 s when the driver refused the stamp
-        assert all(0.0 <= f.time_left <= run.result.duration + 2.0 for f in fb)
+        # the start delay comes on top: 1 s, up to 7 s when the driver refused the stamp twice
+        assert all(0.0 <= f.time_left <= run.result.duration + 7.0 for f in planned)
         assert list(fb[-1].desired.name) == NAMES and len(fb[-1].measured.position) == 7
-        # measured (joint_states) against desired (the plan on the drives' time line: the
-        # stamp plus their late start, MotionStatus.start_late): it lags by the transport
-        # (joint_states' age, the status TPDO's: 20 to 50 ms, 1 to 5 mm at 0.1 m/s) and by a
-        # hold-up of the simulator's clock thread now and then (up to 0.17 s: 12 mm; the bound
-        # leaves room for 0.5 s on a loaded machine). 17 to 52 mm were the simulated drives
-        # falling behind real time (SimClock, up to 1 s).
-        errors = [round(f.tool_position_error, 4) for f in fb]
-        assert all(0.0 <= e < 0.05 for e in errors), errors
+        # Measured tool0 against the planned path, in two numbers: off the path by 0.6-0.9 um
+        # (median), 2.4 um at most, measured; behind the plan along it by 9 to 36 ms (2 to
+        # 3.5 mm), the age of joint_states (the status TPDOs') and now and then a hold-up of
+        # the simulator's clock thread (up to 0.17 s; the bound leaves room for 0.5 s on a
+        # loaded machine). The bound on the distance leaves room for the drives' status
+        # TPDOs of one joint_states message coming from different instants.
+        moving = [f for f in planned if f.state == FB.STATE_MOVING]
+        deviations = [round(f.path_deviation, 7) for f in moving]
+        assert all(0.0 <= d < 5e-4 for d in deviations), deviations
+        lags = sorted(f.path_lag for f in moving)
+        assert 0.0 < lags[len(lags) // 2] < 0.6 and lags[-1] < 1.0, lags
+        assert all(abs(f.path_lag_distance) <= 0.2 * abs(f.path_lag) + 1e-6 for f in moving)
         assert fb[-1].trajectory_seq == run.result.trajectory_seq
 
 
