@@ -10,7 +10,9 @@ section 4, "Starting the stack: bringup", or section 5 for one node at a time), 
 The goal is relative (an offset in base_link from where the tool is), with the server's
 default scalings, cubic time law and knot period (``default_period``: 10 ms in the server's
 shipped file, 20 ms under the shipped ``bringup_sim.yaml``). Progress is printed from the action's
-feedback. Exit code 0 when the result is SUCCEEDED / SUCCESS, 1 otherwise.
+feedback: while the server plans, then every tenth of the motion, with how far the tool is off
+the planned path and how far it lags behind the plan along it. Exit code 0 when the result is
+SUCCEEDED / SUCCESS, 1 otherwise.
 """
 
 import sys
@@ -36,16 +38,23 @@ def main() -> int:
         goal.target.pose.position.y = dy
         goal.tool_roll_mode = MoveLinear.Goal.TOOL_ROLL_HOLD
 
-        shown = [-1]
+        shown = [-2]  # the last tenth of the motion printed (-1: "planning")
 
         def on_feedback(message) -> None:
             fb = message.feedback
+            if fb.state == MoveLinear.Feedback.STATE_PLANNING:
+                if shown[0] < -1:
+                    shown[0] = -1
+                    print("  planning")
+                return
             tenth = int(fb.progress * 10)
             if tenth > shown[0]:
                 shown[0] = tenth
                 print(
                     f"  {fb.progress:4.0%} done, {fb.time_left:.2f} s left,"
-                    f" tool off the path by {fb.tool_position_error * 1e6:.0f} um"
+                    f" tool off the path by {fb.path_deviation * 1e6:.1f} um"
+                    f" and {fb.path_lag * 1e3:.0f} ms ({fb.path_lag_distance * 1e3:.2f} mm)"
+                    " behind the plan"
                 )
 
         sent = client.send_goal_async(goal, feedback_callback=on_feedback)

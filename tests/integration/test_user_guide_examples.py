@@ -131,9 +131,15 @@ def test_move_tool_goes_there_and_back(stack):
             f"\n--- driver:\n{driver.output()[-3000:]}"
         )
         assert "SUCCEEDED: code 1" in done.stdout
-        progress = [
-            float(line.split("%")[0]) for line in done.stdout.splitlines() if "% done" in line
-        ]
+        lines = done.stdout.splitlines()
+        assert lines[0] == "  planning", done.stdout  # the feedback right after acceptance
+        shown = [line for line in lines if "% done" in line]
+        progress = [float(line.split("%")[0]) for line in shown]
         assert len(progress) >= 3 and progress == sorted(progress), done.stdout
+        # "tool off the path by 1.2 um and 25 ms (0.45 mm) behind the plan": off the path by
+        # micrometres, the lag (joint_states' age) apart
+        off = [float(line.split("off the path by ")[1].split(" um")[0]) for line in shown]
+        assert all(0.0 <= v < 500.0 for v in off), done.stdout
+        assert all(" ms (" in line and "mm) behind the plan" in line for line in shown)
         after = robot.forward(client.standstill())[:3, 3]
         np.testing.assert_allclose(after - before, [0.0, dy, 0.0], atol=5e-4)

@@ -25,7 +25,7 @@
     goal_joint_tolerance_angular: 0.001 # rad, each revolute joint vs goal at the end
     settle_timeout: 0.5                 # s, after FINISHED: time for the joints to come inside the tolerances
     start_delay: 1.0                    # s, header.stamp = now + start_delay (the driver allows itself 0.3..1 s)
-    refusal_retries: 2                  # a trajectory the driver refused is sent again, stamped 2x, 4x further ahead
+    refusal_retries: 2                  # a trajectory the driver refused for a late start is sent again, stamped 2x, 4x further ahead
     joint_states_timeout: 1.0           # s, longest wait for the start state on joint_states
     driver_timeout: 3.0                 # s, driver services and its first status about a trajectory
     finish_timeout: 3.0                 # s, longest wait for FINISHED after the planned end

@@ -140,9 +140,10 @@ SERVER_PARAMETERS: Tuple[ServerParameter, ...] = (
     _param(
         "refusal_retries",
         2,
-        "How often a trajectory the driver refused before sending any of it is published "
-        "again, each time stamped twice as far ahead (the driver skips the points due within "
-        "its set-up allowance, up to 1 s, and refuses the jump); 0 = never.",
+        "How often a trajectory the driver refused before sending any of it, for a reason a "
+        "later start cures, is published again, each time stamped twice as far ahead (the "
+        "driver skips the points due within its set-up allowance, up to 1 s, and refuses the "
+        "jump); 0 = never.",
         0,
         5,
     ),

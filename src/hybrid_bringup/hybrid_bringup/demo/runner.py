@@ -286,7 +286,8 @@ class _Client:
         self._feedback = None
 
         def on_feedback(message: Any) -> None:
-            self._feedback = (time.monotonic(), float(message.feedback.time_left))
+            if message.feedback.time_left >= 0.0:  # -1 while the server plans
+                self._feedback = (time.monotonic(), float(message.feedback.time_left))
             progress.update(message.feedback.progress)
 
         future = self.action.send_goal_async(goal, feedback_callback=on_feedback)
