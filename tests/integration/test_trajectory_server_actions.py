@@ -328,6 +328,10 @@ def test_a_new_goal_preempts_the_running_one(stack):
 
     n, first, second = client.retry_starved(scenario)
     _assert_reached(client, second, E_HOME, stack)
+    # while the first motion stopped and the second was planned again: planning feedback at
+    # once and then at feedback_rate (the stop, the standstill and the plan take > 0.2 s)
+    planning = [f for f in second.feedback if f.state == FB.STATE_PLANNING]
+    assert second.feedback[0].state == FB.STATE_PLANNING and len(planning) >= 2, planning
     replaced = [s for s in client.statuses[n:] if s.state == MotionStatus.REPLACED]
     assert replaced and replaced[0].trajectory_seq == first.result.trajectory_seq
 

@@ -8,13 +8,17 @@ Interface (relative to the node, so ``-r __ns:=/robot1`` moves it to ``/robot1/.
 * action ``~/move_joints`` (hybrid_interfaces/action/MoveJoints): a joint-space move;
 * service ``~/plan_linear`` (hybrid_interfaces/srv/PlanLinear): the MoveLinear planning alone.
 
-What a goal does: check its fields (:mod:`~hybrid_trajectory.server_goals`), ask the driver's
+What a goal does: check its fields (:mod:`~hybrid_trajectory.server_goals`), check on the ROS
+graph that one driver has the driver's topics (DRIVER_CONFLICT otherwise), ask the driver's
 lifecycle state (``driver_state_service``) and its latest motion status (not in fault), take
 the start state from ``joint_states``, plan (``plan_linear`` / ``plan_joints``; every failure
 is a result code, nothing is published), publish the trajectory on ``trajectory_topic``
-stamped ``now + start_delay`` (unique per trajectory), follow the driver's statuses about that
-stamp (:mod:`~hybrid_trajectory.server_tracking`) with feedback at ``feedback_rate``, and on
-FINISHED compare the measured joints and tool pose with the goal tolerances. A cancel calls
+stamped ``now + start_delay`` (unique per trajectory; published again only for a refusal a
+later start cures), follow the driver's statuses about that stamp
+(:mod:`~hybrid_trajectory.server_tracking`) with feedback at ``feedback_rate`` (from the
+acceptance on: STATE_PLANNING, then STATE_STARTING, STATE_MOVING, with the measured tool's
+distance from the planned path and its lag along it), and on FINISHED compare the measured
+joints and tool pose with the goal tolerances. A cancel calls
 the driver's ``halt_service``. A new goal preempts a running one: the running goal ends
 ABORTED with PREEMPTED, the driver stops it with its smooth stop (an empty trajectory, spliced
 into the motion), and the new motion starts from rest there (docs/trajectory.md).
@@ -24,7 +28,11 @@ Parameters (read-only): every key of hybrid_description's ``config/robot.yaml`` 
 ``config/trajectory_server.yaml``). A refused parameter ends the process with exit code 2 and
 one line on stderr naming the key.
 
-Threads: a multi-threaded executor; goals run in a reentrant group (a new goal executes while
+Start-up: a short plan with every time law (:meth:`TrajectoryServer._warm_up`) before the
+actions are offered, so that no goal pays for loading the planner.
+
+Threads: a multi-threaded executor (rclpy's, without its busy loop: :class:`_Executor`); goals
+run in a reentrant group (a new goal executes while
 the old one is still being stopped), the subscriptions and the driver's service clients in a
 group of their own, so that waiting goals never block statuses, joint states or feedback.
 SIGINT / SIGTERM: running goals halt the drives and end ABORTED (HALTED, "server shutting
