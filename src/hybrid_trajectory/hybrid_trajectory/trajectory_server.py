@@ -8,13 +8,17 @@ Interface (relative to the node, so ``-r __ns:=/robot1`` moves it to ``/robot1/.
 * action ``~/move_joints`` (hybrid_interfaces/action/MoveJoints): a joint-space move;
 * service ``~/plan_linear`` (hybrid_interfaces/srv/PlanLinear): the MoveLinear planning alone.
 
-What a goal does: check its fields (:mod:`~hybrid_trajectory.server_goals`), ask the driver's
+What a goal does: check its fields (:mod:`~hybrid_trajectory.server_goals`), check on the ROS
+graph that one driver has the driver's topics (DRIVER_CONFLICT otherwise), ask the driver's
 lifecycle state (``driver_state_service``) and its latest motion status (not in fault), take
 the start state from ``joint_states``, plan (``plan_linear`` / ``plan_joints``; every failure
 is a result code, nothing is published), publish the trajectory on ``trajectory_topic``
-stamped ``now + start_delay`` (unique per trajectory), follow the driver's statuses about that
-stamp (:mod:`~hybrid_trajectory.server_tracking`) with feedback at ``feedback_rate``, and on
-FINISHED compare the measured joints and tool pose with the goal tolerances. A cancel calls
+stamped ``now + start_delay`` (unique per trajectory; published again only for a refusal a
+later start cures), follow the driver's statuses about that stamp
+(:mod:`~hybrid_trajectory.server_tracking`) with feedback at ``feedback_rate`` (from the
+acceptance on: STATE_PLANNING, then STATE_STARTING, STATE_MOVING, with the measured tool's
+distance from the planned path and its lag along it), and on FINISHED compare the measured
+joints and tool pose with the goal tolerances. A cancel calls
 the driver's ``halt_service``. A new goal preempts a running one: the running goal ends
 ABORTED with PREEMPTED, the driver stops it with its smooth stop (an empty trajectory, spliced
 into the motion), and the new motion starts from rest there (docs/trajectory.md).
@@ -24,7 +28,11 @@ Parameters (read-only): every key of hybrid_description's ``config/robot.yaml`` 
 ``config/trajectory_server.yaml``). A refused parameter ends the process with exit code 2 and
 one line on stderr naming the key.
 
-Threads: a multi-threaded executor; goals run in a reentrant group (a new goal executes while
+Start-up: a short plan with every time law (:meth:`TrajectoryServer._warm_up`) before the
+actions are offered, so that no goal pays for loading the planner.
+
+Threads: a multi-threaded executor (rclpy's, without its busy loop: :class:`_Executor`); goals
+run in a reentrant group (a new goal executes while
 the old one is still being stopped), the subscriptions and the driver's service clients in a
 group of their own, so that waiting goals never block statuses, joint states or feedback.
 SIGINT / SIGTERM: running goals halt the drives and end ABORTED (HALTED, "server shutting
@@ -42,7 +50,7 @@ import threading
 import time
 from dataclasses import dataclass
 from types import FrameType
-from typing import Any, Callable, List, Optional, Set, Tuple
+from typing import Any, Callable, Dict, List, Optional, Set, Tuple
 
 import numpy as np
 import rclpy
@@ -74,11 +82,13 @@ from . import JOINT_TIME_LAWS, LINEAR_TIME_LAWS, Plan, PlanningError, plan_joint
 from .errors import GoalError, _Canceled, _Preempted, _Refused, _ShuttingDown
 from .server_goals import (
     ErrorCode,
+    FeedbackState,
     FinalErrors,
     JointGoal,
     LinearGoal,
     StampSequencer,
     Tolerances,
+    ToolPath,
     check_joint_goal,
     check_linear_goal,
     code_name,
@@ -90,7 +100,15 @@ from .server_goals import (
     start_joints,
 )
 from .server_parameters import SERVER_PARAMETERS, ServerConfig
-from .server_tracking import DriverMonitor, Outcome, StatusView, TrajectoryTracker, verdict
+from .server_tracking import (
+    STATE_TYPES,
+    DriverMonitor,
+    Outcome,
+    StatusView,
+    TrajectoryTracker,
+    driver_conflict,
+    verdict,
+)
 
 __all__ = ["TrajectoryServer", "EXIT_BAD_PARAMETERS", "main"]
 
@@ -108,9 +126,15 @@ STANDSTILL_FRACTION = 0.1
 STANDSTILL_MESSAGES = 3
 #: Longest wait for the drives to stand still after a stop, s.
 STANDSTILL_TIMEOUT = 2.0
+#: m or rad. The move planned with every time law at start-up (:meth:`_warm_up`): 10 mm of
+#: tool0 along y from home, 10 mrad of wrist_1.
+WARM_UP_MOVE = 0.01
+#: Longest wait of the executor's spin for a thread of its pool to start a callback, s.
+QUEUED_WAIT = 0.05
 #: Longest wait for the running goals to end once the server shuts down, s.
 SHUTDOWN_WAIT = 3.0
-#: A trajectory the driver refused (REJECTED: nothing of it was sent) is published again
+#: A trajectory the driver refused (REJECTED: nothing of it was sent) for a reason a later
+#: start cures (:func:`~.server_tracking.later_start_can_cure`) is published again
 #: (refusal_retries times at most), stamped this many times further ahead each time: the
 #: driver skips the points due within its set-up allowance (0.3 s, or 1.5 times its last
 #: set-up, at most 1 s) and rejects the jump that makes.
@@ -196,6 +220,10 @@ class _GoalRun:
         self.tracker: Optional[TrajectoryTracker] = None
         self.done = threading.Event()
         self.started = time.monotonic()
+        #: PLANNING until its trajectory is published (the planning feedback's timer reads
+        #: it), then STARTING / MOVING; None once the goal ended.
+        self.state: Optional[FeedbackState] = FeedbackState.PLANNING
+        self.feedback_lock = threading.Lock()
 
     @property
     def preempted(self) -> bool:
@@ -209,6 +237,7 @@ class _Motion:
     plan: Plan
     goal_q: np.ndarray
     goal_T: np.ndarray  # noqa: N815 (the paper's symbol, as everywhere in the workspace)
+    path: Optional[ToolPath] = None  # tool0's planned path, made for the first feedback
 
 
 class TrajectoryServer(Node):
@@ -268,7 +297,7 @@ class TrajectoryServer(Node):
             reliable,
             callback_group=self._io_group,
         )
-        self.create_subscription(
+        self._status_sub = self.create_subscription(
             MotionStatus,
             cfg.motion_status_topic,
             self._on_status,
@@ -282,6 +311,7 @@ class TrajectoryServer(Node):
         self._get_state = self.create_client(
             GetState, cfg.driver_state_service, callback_group=self._io_group
         )
+        self._warm_up()  # before the actions and plan_linear are offered
         self._actions = [
             ActionServer(
                 self,
@@ -300,11 +330,47 @@ class TrajectoryServer(Node):
         self.create_service(
             PlanLinear, "~/plan_linear", self._on_plan_linear, callback_group=self._plan_group
         )
+        self.create_timer(
+            1.0 / cfg.feedback_rate, self._planning_feedback, callback_group=self._io_group
+        )
         name = self.get_fully_qualified_name()
         self.get_logger().info(
             f"serving {name}/move_linear, {name}/move_joints and {name}/plan_linear for "
             f"'{self.robot.description.robot_name}'; driver: {cfg.trajectory_topic}, "
             f"{cfg.motion_status_topic}, {cfg.halt_service}, {cfg.driver_state_service}"
+        )
+
+    def _warm_up(self) -> None:
+        """Plan a short move with every time law once, so that no goal pays for the first one.
+
+        The first plan of a process imports toppra (which imports matplotlib, 0.3 to 1 s) and
+        ruckig and fills numpy's and scipy's caches; without this the first goal or
+        plan_linear waited for it. A failure (a robot description whose home pose cannot move
+        10 mm) is logged; goals plan as before.
+        """
+        start = time.perf_counter()
+        q0 = np.array(self.robot.home_joints, dtype=float)
+        try:
+            T0 = self.robot.forward(q0)
+            T1 = T0.copy()
+            T1[1, 3] += WARM_UP_MOVE
+            q1 = q0.copy()
+            q1[3] += WARM_UP_MOVE
+            plans = [
+                plan_linear(self.robot, T0, T1, time_law=law, seed=q0) for law in LINEAR_TIME_LAWS
+            ]
+            plans += [plan_joints(self.robot, q0, q1, time_law=law) for law in JOINT_TIME_LAWS]
+            for plan in plans:
+                plan.to_joint_trajectory()
+                ToolPath.of_plan(plan, self.robot.forward_many)
+        except (PlanningError, KinematicsError, ValueError) as exc:
+            self.get_logger().warning(
+                f"warm-up plan from home failed ({exc}); goals plan as usual"
+            )
+            return
+        self.get_logger().debug(
+            f"warm-up: {len(plans)} plans ({', '.join(LINEAR_TIME_LAWS + JOINT_TIME_LAWS)}) in "
+            f"{time.perf_counter() - start:.2f} s"
         )
 
     # ------------------------------------------------------------------ inputs
@@ -330,6 +396,27 @@ class TrajectoryServer(Node):
     def _wake(self) -> None:
         with self._status_cond:
             self._status_cond.notify_all()
+
+    # ------------------------------------------------------------------ planning feedback
+    def _planning_feedback(self) -> None:
+        """The timer at feedback_rate: feedback for every goal still planning."""
+        with self._lock:
+            runs = [r for r in self._runs if r.state is FeedbackState.PLANNING]
+        for run in runs:
+            self._send_planning(run)
+
+    def _send_planning(self, run: _GoalRun) -> None:
+        """One STATE_PLANNING feedback of ``run``, unless it published its trajectory."""
+        fb = run.action_type.Feedback()
+        fb.state = int(FeedbackState.PLANNING)
+        fb.time_left = -1.0
+        fb.path_deviation = -1.0
+        latest = self._joint_states.latest()
+        if latest is not None:
+            fb.measured = latest.msg
+        with run.feedback_lock:
+            if run.state is FeedbackState.PLANNING:
+                run.handle.publish_feedback(fb)
 
     # ------------------------------------------------------------------ shutdown
     def shut_down(self) -> None:
@@ -367,13 +454,40 @@ class TrajectoryServer(Node):
             )
         return future.result()
 
-    def _check_driver(self) -> None:
-        """The driver is active and its drives are not in fault.
+    def _check_unique_driver(self) -> None:
+        """One driver on the driver's topics (the ROS graph as this node sees it now).
 
         Raises:
-            GoalError: DRIVER_NOT_ACTIVE (no state service, not active, no motion status),
+            GoalError: DRIVER_CONFLICT naming the topic and the nodes (:func:`driver_conflict`).
+        """
+        trajectory_topic = self._trajectory_pub.topic_name
+        subscribers = [
+            (_full_name(info), self._publishes_state(info.node_name, info.node_namespace))
+            for info in self.get_subscriptions_info_by_topic(trajectory_topic)
+        ]
+        status_topic = self._status_sub.topic_name
+        publishers = [_full_name(i) for i in self.get_publishers_info_by_topic(status_topic)]
+        problem = driver_conflict(trajectory_topic, subscribers, status_topic, publishers)
+        if problem:
+            raise GoalError(ErrorCode.DRIVER_CONFLICT, problem)
+
+    def _publishes_state(self, node_name: str, node_namespace: str) -> bool:
+        """The node publishes a driver's state (:data:`STATE_TYPES`): it is a driver."""
+        try:
+            topics = self.get_publisher_names_and_types_by_node(node_name, node_namespace)
+        except Exception:  # the node left the graph meanwhile (rclpy's NodeNameNonExistentError)
+            return False
+        return any(t in STATE_TYPES for _, types in topics for t in types)
+
+    def _check_driver(self) -> None:
+        """One driver on its topics, active, and its drives are not in fault.
+
+        Raises:
+            GoalError: DRIVER_CONFLICT (a second driver or a bag replay on the driver's
+                topics), DRIVER_NOT_ACTIVE (no state service, not active, no motion status),
                 DRIVER_FAULT (the latest FAULT was not recovered from).
         """
+        self._check_unique_driver()
         state = self._call(self._get_state, GetState.Request(), "nothing was moved")
         current = state.current_state
         if current.id != State.PRIMARY_STATE_ACTIVE:
@@ -425,6 +539,8 @@ class TrajectoryServer(Node):
         return self._stamps.next(now + int(round(ahead * 1e9)))
 
     def _wait_subscriber(self) -> None:
+        """Wait for the driver's subscription; check (again) that it is the only driver."""
+        self._check_unique_driver()
         deadline = time.monotonic() + self.config.driver_timeout
         while self._trajectory_pub.get_subscription_count() == 0:
             if time.monotonic() > deadline:
@@ -628,6 +744,7 @@ class TrajectoryServer(Node):
     ) -> Any:
         """Run one goal to its end; the goal handle is always terminated, nothing raises."""
         run = _GoalRun(goal_handle, action, action_type)
+        self._send_planning(run)  # at once: the client knows the goal is being planned
         with self._lock:
             self._runs.add(run)
         result = action_type.Result()
@@ -651,6 +768,8 @@ class TrajectoryServer(Node):
             result.message = f"internal error: {type(exc).__name__}: {exc}"
             self.get_logger().error(f"{action} goal {run.id}: {result.message}")
         finally:
+            with run.feedback_lock:
+                run.state = None
             self._unregister(run.tracker)
             with self._lock:
                 if self._owner is run:
@@ -783,6 +902,8 @@ class TrajectoryServer(Node):
             tracker = TrajectoryTracker(stamp)
             self._register(tracker)
             run.tracker = tracker
+            with run.feedback_lock:
+                run.state = FeedbackState.STARTING
             self._trajectory_pub.publish(msg)
         self.get_logger().info(
             f"{run.action} goal {run.id}: {len(plan)} knots over {plan.duration:.3f} s "
@@ -856,21 +977,25 @@ class TrajectoryServer(Node):
         fb = run.action_type.Feedback()
         now = self.get_clock().now()
         elapsed = tracker.elapsed(now.nanoseconds)
+        fb.state = int(FeedbackState.MOVING if elapsed >= 0.0 else FeedbackState.STARTING)
         fb.progress, fb.time_left = progress(elapsed, plan.duration)
-        q_des, qd_des = plan.sample(min(max(elapsed, 0.0), plan.duration))
+        t = min(max(elapsed, 0.0), plan.duration)
+        q_des, qd_des = plan.sample(t)
         fb.desired.header.stamp = now.to_msg()
         fb.desired.name = list(self._joint_names)
         fb.desired.position = [float(v) for v in q_des]
         fb.desired.velocity = [float(v) for v in qd_des]
-        fb.tool_position_error = -1.0
+        fb.path_deviation = -1.0
         latest = self._joint_states.latest()
         if latest is not None:
             fb.measured = latest.msg
             if latest.q is not None:
                 try:
-                    p_meas = self.robot.forward(latest.q)[:3, 3]
-                    p_des = self.robot.forward(q_des)[:3, 3]
-                    fb.tool_position_error = float(np.linalg.norm(p_meas - p_des))
+                    if motion.path is None:
+                        motion.path = ToolPath.of_plan(plan, self.robot.forward_many)
+                    where = motion.path.locate(self.robot.forward(latest.q)[:3, 3], t)
+                    fb.path_deviation = where.deviation
+                    fb.path_lag, fb.path_lag_distance = where.lag, where.lag_distance
                 except KinematicsError:
                     pass
         fb.trajectory_seq = tracker.seq
@@ -920,12 +1045,19 @@ class TrajectoryServer(Node):
         """The result of a trajectory the driver ended (``tracker.outcome`` set).
 
         Raises:
-            _Refused: REJECTED (nothing of it was sent), while the driver is active and not in
-                fault, and ``may_retry``.
+            _Refused: REJECTED (nothing of it was sent) for a reason a later start cures
+                (:func:`~.server_tracking.later_start_can_cure`), while the driver is active
+                and not in fault, and ``may_retry``.
         """
         with self._status_cond:
             faulted = self._monitor.faulted
-        end = verdict(tracker, preempted_by=run.preempted_by, faulted=faulted, may_retry=may_retry)
+        end = verdict(
+            tracker,
+            preempted_by=run.preempted_by,
+            faulted=faulted,
+            may_retry=may_retry,
+            point_times=motion.plan.times,
+        )
         if end.retry:
             raise _Refused(end.message)
         if end.code is not None:
@@ -963,7 +1095,65 @@ class TrajectoryServer(Node):
         return "canceled"
 
 
+def _full_name(info: Any) -> str:
+    """The full name of the node of a graph endpoint (``TopicEndpointInfo``)."""
+    ns = info.node_namespace.rstrip("/")
+    return f"{ns}/{info.node_name}"
+
+
 # ---------------------------------------------------------------------------------- main
+class _Executor(rclpy.executors.MultiThreadedExecutor):
+    """rclpy's ``MultiThreadedExecutor`` without its busy loop on callbacks not yet started.
+
+    rclpy 7.1.6 (Jazzy) yields a callback it handed to its thread pool again, without waiting,
+    as long as no thread of the pool has started it (ros2/rclpy#1452, fixed upstream by
+    ros2/rclpy#1547); its spin loop then holds the GIL that the pool's threads need to start
+    it. With the driver's 50 Hz joint_states that kept the idle server at 86 to 95 % of a core,
+    and a plan_linear in the pool ran 10 to 30 times slower than alone. Here a callback is
+    handed to the pool once; yielded again before a thread started it, the spin waits for that
+    start (at most :data:`QUEUED_WAIT`) instead.
+    """
+
+    def __init__(self, num_threads: int, context: Any) -> None:
+        super().__init__(num_threads=num_threads, context=context)
+        self._queued: Dict[Any, threading.Event] = {}
+        self._queued_lock = threading.Lock()
+
+    def _spin_once_impl(
+        self, timeout_sec: Any = None, wait_condition: Callable[[], bool] = lambda: False
+    ) -> None:
+        try:
+            handler, _, _ = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
+        except (
+            rclpy.executors.ExternalShutdownException,
+            rclpy.executors.ShutdownException,
+            rclpy.executors.TimeoutException,
+            rclpy.executors.ConditionReachedException,
+        ):
+            return
+        with self._queued_lock:
+            started = self._queued.get(handler)
+            queued = started is not None
+            if started is None:
+                started = self._queued[handler] = threading.Event()
+        if queued:  # handed to the pool already: wait for a thread to take it
+            started.wait(QUEUED_WAIT)
+            return
+
+        def run() -> None:
+            with self._queued_lock:
+                self._queued.pop(handler, None)
+            started.set()
+            handler()
+
+        self._executor.submit(run)
+        self._futures.append(handler)
+        for future in self._futures[:]:
+            if future.done():
+                self._futures.remove(future)
+                future.result()  # raise any exceptions
+
+
 def _drain(executor: rclpy.executors.Executor, timeout: float) -> None:
     """Wait (bounded) for the callbacks handed to the executor's threads, fetch their errors.
 
@@ -1016,9 +1206,7 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f"trajectory_server: error: {exc.summary}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    executor = rclpy.executors.MultiThreadedExecutor(
-        num_threads=EXECUTOR_THREADS, context=node.context
-    )
+    executor = _Executor(num_threads=EXECUTOR_THREADS, context=node.context)
     executor.add_node(node)
     try:
         while not stop.is_set() and node.context.ok():
