@@ -2,7 +2,9 @@
 
 The shipped files load with the values the docs promise; every kind of bad key or value is
 refused with a message naming the key; the command lines follow the transport (sim, vcan0,
-can0), the namespace and the recorder; the generated parameter files are ROS parameter files.
+can0), the namespace and the recorder; the file's parameters are on the command line as
+``-p name:=value`` (so that ``bringup --print`` can be copied and run) and read back as the
+values given.
 """
 
 from pathlib import Path
@@ -33,15 +35,15 @@ def share(package: str) -> Path:
     return SHARE[package]
 
 
-def plan(config: BringupConfig, tmp_path: Path, **kwargs):
-    return {s.name: s for s in plan_processes(config, tmp_path, share=share, **kwargs)}
+def plan(config: BringupConfig, **kwargs):
+    return {s.name: s for s in plan_processes(config, share=share, **kwargs)}
 
 
 def generated(spec) -> dict:
-    """The parameters of the generated (last) parameter file of a process."""
-    files = [a for i, a in enumerate(spec.arguments) if spec.arguments[i - 1] == "--params-file"]
-    data = yaml.safe_load(Path(files[-1]).read_text())
-    return data["/**"]["ros__parameters"]
+    """The ``-p name:=value`` parameters of a process, read as rcl reads them (YAML values)."""
+    args = spec.arguments
+    pairs = [args[i + 1].split(":=", 1) for i, a in enumerate(args) if a == "-p"]
+    return {name: yaml.safe_load(value) for name, value in pairs}
 
 
 # --- the shipped files ----------------------------------------------------------------------
@@ -207,9 +209,7 @@ def test_relative_parameter_files_are_found_next_to_the_bringup_file(tmp_path):
     path = tmp_path / "bringup.yaml"
     path.write_text("nodes:\n  trajectory_server:\n    parameter_files: [mine.yaml]\n")
     config = load_config(path)
-    gen = tmp_path / "gen"
-    gen.mkdir()
-    spec = plan(config, gen)["trajectory_server"]
+    spec = plan(config)["trajectory_server"]
     assert str(tmp_path / "mine.yaml") in spec.arguments
 
 
@@ -223,7 +223,7 @@ def test_integer_and_float_lists_become_float_lists(tmp_path):
 
 def test_sim_runs_the_driver_with_its_simulated_drives_in_one_process(tmp_path):
     config = load_config(CONFIG_DIR / "bringup_sim.yaml")
-    specs = plan(config, tmp_path)
+    specs = plan(config)
     assert list(specs) == ["driver", "ik_server", "trajectory_server"]
     driver = specs["driver"]
     assert (driver.package, driver.executable) == ("epos2_sim", "epos2_driver_sim")
@@ -232,19 +232,22 @@ def test_sim_runs_the_driver_with_its_simulated_drives_in_one_process(tmp_path):
     # the sim executable forces its interface; the channel and the file's values are passed
     assert "can_interface" not in params and params["can_channel"] == "hybrid_bringup"
     assert params["autostart"] is True and params["status_timeout"] == 0.5
-    # the shipped files first, the generated one last (it wins)
+    # the shipped files first, then the -p values (they win over every file)
     files = [a for a in driver.arguments if a.endswith(".yaml")]
     assert files[0].endswith("robot.yaml") and files[1].endswith("epos2_driver.yaml")
+    assert driver.arguments.index("-p") > driver.arguments.index(files[-1])
     server = generated(specs["trajectory_server"])
     assert server == {"default_period": 0.02, "default_acceleration_scaling": 0.8}
-    # no parameters: no generated file for the ik_server
-    assert [a for a in specs["ik_server"].arguments if a.endswith(".yaml")] == [
-        str(SHARE["hybrid_description"] / "config" / "robot.yaml")
-    ]
+    # no parameters: only the shipped file for the ik_server
+    assert specs["ik_server"].arguments == (
+        "--ros-args",
+        "--params-file",
+        str(SHARE["hybrid_description"] / "config" / "robot.yaml"),
+    )
 
 
 def test_vcan0_starts_the_simulator_before_a_separate_driver(tmp_path):
-    specs = plan(load_config(CONFIG_DIR / "bringup_vcan0.yaml"), tmp_path)
+    specs = plan(load_config(CONFIG_DIR / "bringup_vcan0.yaml"))
     assert list(specs) == ["simulator", "driver", "ik_server", "trajectory_server"]
     sim = specs["simulator"]
     assert (sim.package, sim.executable) == ("epos2_sim", "epos2_sim")
@@ -257,7 +260,7 @@ def test_vcan0_starts_the_simulator_before_a_separate_driver(tmp_path):
 
 
 def test_can0_runs_the_real_driver_on_can0_without_a_simulator(tmp_path):
-    specs = plan(load_config(CONFIG_DIR / "bringup_can0.yaml"), tmp_path)
+    specs = plan(load_config(CONFIG_DIR / "bringup_can0.yaml"))
     assert "simulator" not in specs
     params = generated(specs["driver"])
     assert (params["can_interface"], params["can_channel"]) == ("socketcan", "can0")
@@ -276,7 +279,7 @@ def test_a_namespace_moves_every_node_and_the_server_keeps_its_relative_driver_n
         }
     )
     assert config.namespace == "/robot1"
-    specs = plan(config, tmp_path)
+    specs = plan(config)
     assert list(specs) == ["recorder", "driver", "trajectory_server"]
     for name in ("driver", "trajectory_server"):
         args = specs[name].arguments
@@ -300,6 +303,46 @@ def test_a_namespace_moves_every_node_and_the_server_keeps_its_relative_driver_n
 
 def test_extra_parameters_win_over_the_file(tmp_path):
     config = load_config(CONFIG_DIR / "demo.yaml")
-    specs = plan(config, tmp_path, extra_parameters={"driver": {"can_log": "/x/can.log"}})
+    specs = plan(config, extra_parameters={"driver": {"can_log": "/x/can.log"}})
     assert generated(specs["driver"])["can_log"] == "/x/can.log"
     assert list(specs)[0] == "recorder"  # recording starts first
+
+
+def test_the_command_line_parameters_reach_a_node_as_the_values_given():
+    """What rcl makes of each ``-p`` (strings that look like numbers stay strings, lists...)."""
+    rclpy = pytest.importorskip("rclpy")
+    values = {
+        "text": "abc",
+        "number_text": "1.0",
+        "bool_text": "true",
+        "empty": "",
+        "spaced": " a b",
+        "colon": "a: b",
+        "path": "/tmp/out/can.log",
+        "count": 7,
+        "ratio": 0.8,
+        "tiny": 1e-7,
+        "flag": True,
+        "ids": [1, 2, 3],
+        "home": [0.3, -0.5],
+        "names": ["leg_a", "wrist 2"],
+    }
+    config = parse_config({"nodes": {"ik_server": {"parameters": values}}})
+    args = plan(config)["ik_server"].arguments
+    args = args[: args.index("--params-file")] + args[args.index("-p") :]  # no robot.yaml
+    context = rclpy.Context()
+    rclpy.init(args=list(args), context=context)
+    try:
+        node = rclpy.create_node(
+            "argument_check", context=context, automatically_declare_parameters_from_overrides=True
+        )
+        got = {name: node.get_parameter(name).value for name in values}
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    got = {
+        k: list(v) if isinstance(v, (list, tuple)) or hasattr(v, "tolist") else v
+        for k, v in got.items()
+    }
+    assert got == values
+    assert {k: type(v) for k, v in got.items()} == {k: type(v) for k, v in values.items()}

@@ -53,7 +53,7 @@ def stand_ins(tmp_path, monkeypatch, behaviour=None):
     script = tmp_path / "node.py"
     script.write_text(PROGRAM)
 
-    def fake_plan(config, param_dir, extra_parameters=None, share=None):
+    def fake_plan(config, extra_parameters=None, share=None):
         specs = []
         for name in ("recorder", "simulator", "driver", "ik_server", "trajectory_server"):
             b = {"linger": 0.2, "ignore": 0, "crash": 0, "child": 0, **behaviour.get(name, {})}

@@ -5,12 +5,16 @@ up, every node answers through DDS and a MoveLinear moves; SIGINT mid-motion sto
 order (trajectory_server, driver, recorder, ik_server): every drive halted before its power
 stage goes off on the bus, the bag closed and readable with the driver's last status in it,
 every child gone, exit 0; a child that dies stops the rest with a message and exit 1; a bad
-file ends with exit 2 naming the key. This module's own ROS_DOMAIN_ID, localhost discovery.
+file ends with exit 2 naming the key; a second bringup, and a demo, beside a running stack
+refuse with one line and exit 2 (another namespace is free); ``--print`` prints command lines
+that run as printed. This module's own ROS_DOMAIN_ID, localhost discovery.
 """
 
 import os
 import re
+import shlex
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -22,7 +26,7 @@ rclpy = pytest.importorskip("rclpy")
 
 from epos2_node_client import NAMES, frames_of, read_can_log  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
-from ros_helpers import NodeProcess, call, share  # noqa: E402
+from ros_helpers import NodeProcess, call, executable, share  # noqa: E402
 from test_trajectory_server_client import ServerClient, linear_goal, own_domain  # noqa: E402
 
 from hybrid_bringup.bags.reader import BagReader  # noqa: E402
@@ -187,3 +191,111 @@ def test_a_bad_file_ends_with_exit_2_naming_the_key(tmp_path, domain):
     bringup.stop()
     assert "bringup: error: " in out and "transport.kind: 'can3' is not one of" in out
     assert "Traceback" not in out and "started" not in out
+
+
+def one_line_refusal(proc: NodeProcess, timeout: float) -> str:
+    """The process's only output line, after it exited 2."""
+    code = proc.wait(timeout=timeout)
+    out = proc.output()
+    proc.stop()
+    assert code == 2, out
+    lines = out.strip().splitlines()
+    assert len(lines) == 1, out
+    return lines[0]
+
+
+def test_a_second_stack_on_the_same_names_refuses_to_start_and_the_first_runs_on(tmp_path, node):
+    first = NodeProcess(
+        "hybrid_bringup",
+        "bringup",
+        [str(config_file(tmp_path, log_dir=str(tmp_path / "logs")))],
+        log_dir=tmp_path,
+    )
+    client = ServerClient(node)
+    try:
+        wait_output(first, "bringup: the stack is up", 90.0)
+        pids = children(first)
+        # a second bringup of the same file: one line, exit 2, nothing started
+        second = NodeProcess(
+            "hybrid_bringup", "bringup", [str(tmp_path / "bringup.yaml")], log_dir=tmp_path
+        )
+        line = one_line_refusal(second, 60.0)
+        assert line.startswith("bringup: error: ROS_DOMAIN_ID "), line
+        assert line.endswith(
+            " already: stop that stack, or use another namespace or ROS_DOMAIN_ID"
+        )
+        # what the discovery wait saw of it (each process is discovered on its own)
+        assert re.search(r" has (/epos2_driver|/ik_server|/trajectory_server)", line), line
+        assert len(line) < 200, line
+        # a demo beside it: the same refusal before it touches its output folder
+        out = tmp_path / "demo_out"
+        out.mkdir()
+        (out / "summary.json").write_text("{}")
+        demo = NodeProcess("hybrid_bringup", "demo", [str(out), "--short"], log_dir=tmp_path)
+        line = one_line_refusal(demo, 60.0)
+        assert line.startswith("demo: error: ROS_DOMAIN_ID ") and line.endswith("ROS_DOMAIN_ID")
+        assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+        # the first stack is untouched and every node name on the graph is there once
+        client.wait_until_up(first)
+        assert client.state() == "active"
+        assert first.alive() and not any(gone(pid) for pid in pids.values())
+        names = node.get_node_names_and_namespaces()
+        probe = f"_bringup_{first.proc.pid}"  # one per process, hidden
+        for name in ("epos2_driver", "ik_server", "trajectory_server", probe):
+            assert names.count((name, "/")) == 1, names
+        assert ("bringup", "/") not in names
+        # another namespace is free: a second stack comes up there beside the first
+        other = tmp_path / "robot2.yaml"
+        other.write_text(
+            "namespace: /robot2\n"
+            "nodes: {driver: {enabled: false}, trajectory_server: {enabled: false}}\n"
+        )
+        robot2 = NodeProcess("hybrid_bringup", "bringup", [str(other)], log_dir=tmp_path)
+        wait_output(robot2, "bringup: the stack is up", 60.0)
+        robot2.proc.send_signal(signal.SIGINT)
+        assert robot2.wait(timeout=30.0) == 0, robot2.output()
+        robot2.stop()
+        first.proc.send_signal(signal.SIGINT)
+        assert first.wait(timeout=40.0) == 0, first.output()
+    finally:
+        first.stop()
+        client.close()
+
+
+def test_print_gives_command_lines_that_run_as_printed(tmp_path, domain):
+    path = tmp_path / "ik_only.yaml"
+    path.write_text(
+        "nodes:\n"
+        "  driver: {enabled: false}\n"
+        "  trajectory_server: {enabled: false}\n"
+        "  ik_server: {parameters: {service_qos_depth: 123}}\n"
+    )
+    printed = subprocess.run(
+        [str(executable("hybrid_bringup", "bringup")), str(path), "--print"],
+        capture_output=True,
+        text=True,
+        timeout=60.0,
+    )
+    assert printed.returncode == 0, printed.stderr
+    lines = printed.stdout.strip().splitlines()
+    commands = [line for line in lines if not line.startswith("#")]
+    assert lines[1] == "# ik_server: hybrid_kinematics ik_server" and len(commands) == 1
+    argv = shlex.split(commands[0])
+    # every file on it exists after bringup has exited (no temporary folder)
+    files = [a for i, a in enumerate(argv) if argv[i - 1] == "--params-file"]
+    assert files and all(Path(f).is_file() for f in files)
+    assert argv[-2:] == ["-p", "service_qos_depth:=123"]
+    log = tmp_path / "ik.log"
+    with open(log, "w") as out:
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT)
+        try:
+            end = time.monotonic() + 60.0
+            while "service QoS depth 123" not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < end, log.read_text()
+                time.sleep(0.1)
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=20.0) == 0, log.read_text()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()

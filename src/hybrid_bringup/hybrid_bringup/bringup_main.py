@@ -1,17 +1,22 @@
 """``bringup [CONFIG.yaml] [--ros-args ...]``: start the whole stack from one YAML file.
 
-Starts the processes the file names (docs/bringup.md): the bag recorder (if enabled), the
-simulated drives of vcan0 (if asked for), the driver for the transport (``sim``: the driver
-and seven simulated drives in one process; ``vcan0``, ``can0``: ``epos2_driver`` on that
-SocketCAN channel), ``ik_server`` and ``trajectory_server``; waits until each is up through
-DDS, prints one line, and runs until Ctrl-C / SIGTERM or until a process exits. Then it
-stops them in order: trajectory_server, the driver (SIGINT: drives halted, powered off, bus
-closed), the recorder (bag closed), the rest; SIGKILL for one that does not stop in
-``stop_timeout``.
+First it looks at the ROS graph for a few seconds (the discovery wait): when a node the file
+would start, a publisher of the driver's state topics or another bring-up in the namespace is
+there already, it refuses with one line and exit 2 (two stacks in one namespace mix their
+topics). Then it starts the processes the file names (docs/bringup.md): the bag recorder (if
+enabled), the simulated drives of vcan0 (if asked for), the driver for the transport
+(``sim``: the driver and seven simulated drives in one process; ``vcan0``, ``can0``:
+``epos2_driver`` on that SocketCAN channel), ``ik_server`` and ``trajectory_server``; waits
+until each is up through DDS, prints one line, and runs until Ctrl-C / SIGTERM or until a
+process exits. Then it stops them in order: trajectory_server, the driver (SIGINT: drives
+halted, powered off, bus closed), the recorder (bag closed), the rest; SIGKILL for one that
+does not stop in ``stop_timeout``.
 
 Exit status: 0 after a requested stop with every process ending cleanly; 1 when a process
-exited by itself, did not come up, or had to be killed; 2 for a bad command line or file.
-Default CONFIG: the shipped ``config/bringup_sim.yaml``.
+exited by itself, did not come up, or had to be killed; 2 for a bad command line or file, or
+another stack on the graph. Default CONFIG: the shipped ``config/bringup_sim.yaml``.
+``--print`` prints the command lines (with every parameter on them: they can be copied and
+run) and starts nothing.
 """
 
 from __future__ import annotations
@@ -97,26 +102,30 @@ def main(argv: Optional[List[str]] = None) -> int:
 
 
 def _print_plan(config: "BringupConfig") -> int:
-    import tempfile
+    """The processes' command lines, in start order, as a shell script (``#`` comments)."""
+    import shlex
 
     from .bringup.processes import installed_executable, plan_processes
 
-    with tempfile.TemporaryDirectory() as tmp:
-        try:
-            for spec in plan_processes(config, Path(tmp)):
-                exe = installed_executable(spec.package, spec.executable)
-                print(f"{spec.name}: {exe} {' '.join(spec.arguments)}")
-                for arg in spec.arguments:
-                    if arg.startswith(tmp):
-                        print("    " + Path(arg).read_text().replace("\n", "\n    ").rstrip())
-        except BringupError as exc:
-            print(f"{PROG}: error: {exc}", file=sys.stderr)
-            return 2
+    try:
+        lines = [
+            "# the processes bringup starts, in this order (each in its own shell, after "
+            "source env.sh)"
+        ]
+        for spec in plan_processes(config):
+            exe = installed_executable(spec.package, spec.executable)
+            lines.append(f"# {spec.name}: {spec.package} {spec.executable}")
+            lines.append(shlex.join([str(exe), *spec.arguments]))
+    except BringupError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(lines))
     return 0
 
 
 def run(config: "BringupConfig", ros_args: List[str]) -> int:
     """Start ``config``'s stack, supervise it until a stop, stop it; the exit status."""
+    from .bringup.graph import probe_name, stack_names
     from .bringup.processes import Supervisor
     from .bringup.readiness import StackProbe
     from .bringup.signals import install_stop_handlers
@@ -126,7 +135,8 @@ def run(config: "BringupConfig", ros_args: List[str]) -> int:
     probe: Optional[StackProbe] = None
     code = 0
     try:
-        probe = StackProbe("bringup", stop, ros_args)
+        probe = StackProbe(probe_name(PROG), stop, ros_args, namespace=config.namespace)
+        probe.check_graph_free(stack_names(config))
         supervisor.start()
         took = probe.wait_until_up(supervisor)
         probe.supervisor = None  # the loop below checks

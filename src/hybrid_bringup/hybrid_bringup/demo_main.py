@@ -10,9 +10,13 @@ cubic time law) one at a time, stops the stack and writes into OUT_DIR (default
 A previous run's outputs in OUT_DIR are replaced. ``--short``: the same moves on a 0.04 m
 line (CI). docs/demo.md describes every step and output.
 
+Before anything else it looks at the ROS graph for a few seconds: when the stack's names are
+taken there (a ``bringup`` or another demo runs in this domain and namespace), it refuses
+with one line and exit 2, and OUT_DIR is left as it was.
+
 Exit status: 0 when every step succeeded; 1 when one failed (the last line names it); 2 for
-a bad command line or bring-up file; 130 after Ctrl-C / SIGTERM (the stack is stopped first,
-no process is left behind).
+a bad command line or bring-up file, or another stack on the graph; 130 after Ctrl-C /
+SIGTERM (the stack is stopped first, no process is left behind).
 """
 
 from __future__ import annotations
@@ -48,12 +52,26 @@ def main(argv: Optional[List[str]] = None) -> int:
     from .bringup.config import load_config
     from .bringup.signals import install_stop_handlers
     from .bringup_main import shipped_config
-    from .errors import BringupConfigError
+    from .errors import BringupConfigError, Interrupted
 
     stop = install_stop_handlers(PROG)  # before anything starts: Ctrl-C stops in order
     try:
         config = load_config(args.config or shipped_config("demo.yaml"))
     except BringupConfigError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+
+    from .bringup.graph import probe_name, stack_names
+    from .bringup.readiness import StackProbe
+    from .demo.runner import EXIT_INTERRUPTED
+
+    probe = StackProbe(probe_name(PROG), stop, namespace=config.namespace)
+    try:
+        probe.check_graph_free(stack_names(config))
+    except (BringupConfigError, Interrupted) as exc:
+        probe.close()
+        if isinstance(exc, Interrupted):
+            return EXIT_INTERRUPTED
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     if not config.record.enabled:
@@ -74,7 +92,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         flush=True,
     )
     result = run_demo(
-        config, out_dir, moves, stop, robot, log=lambda line: print(line, flush=True)
+        config, out_dir, moves, stop, robot, log=lambda line: print(line, flush=True), probe=probe
     )
     print_result(result, out_dir, log=lambda line: print(line, flush=True))
     return result.exit_code

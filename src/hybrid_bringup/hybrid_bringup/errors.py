@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional, Union
+from typing import Optional, Sequence, Union
 
 __all__ = [
     "BringupError",
@@ -16,6 +16,7 @@ __all__ = [
     "ProcessStartError",
     "ProcessDiedError",
     "StartupTimeoutError",
+    "GraphConflictError",
     "DemoError",
     "Interrupted",
     "ReportError",
@@ -89,6 +90,25 @@ class ProcessDiedError(BringupError):
 
 class StartupTimeoutError(BringupError):
     """A node did not come up (services, action server, lifecycle state) in time."""
+
+
+class GraphConflictError(BringupConfigError):
+    """Names the stack is about to use are on the ROS graph already (another stack runs).
+
+    Attributes:
+        found: what is there, as short phrases (``"/epos2_driver"``, ``"bringup pid 42"``).
+    """
+
+    def __init__(self, found: Sequence[str], namespace: str = "/") -> None:
+        import os
+
+        self.found = list(found)
+        domain = os.environ.get("ROS_DOMAIN_ID", "0")
+        where = f" namespace {namespace}" if namespace not in ("", "/") else ""
+        super().__init__(
+            f"ROS_DOMAIN_ID {domain}{where} has {', '.join(self.found)} already: stop that "
+            f"stack, or use another namespace or ROS_DOMAIN_ID"
+        )
 
 
 class DemoError(BringupError):

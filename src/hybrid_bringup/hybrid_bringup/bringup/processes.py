@@ -1,8 +1,10 @@
 """The stack's processes: their command lines, starting them, watching them, stopping them.
 
 No rclpy import. :func:`plan_processes` turns a :class:`~.config.BringupConfig` into
-:class:`ProcessSpec` s (installed executables, ``--ros-args`` with the parameter files and one
-generated parameter file per node); :class:`Supervisor` starts them, each in its own process
+:class:`ProcessSpec` s (installed executables, ``--ros-args`` with the parameter files and
+the file's own parameters as ``-p name:=value``, so that the command line alone says what a
+node gets: ``bringup --print`` shows it, and it can be copied and run); :class:`Supervisor`
+starts them, each in its own process
 group (Ctrl-C in the terminal reaches the supervisor only, which stops them in order), notices
 a child that exits (:meth:`Supervisor.check`) and stops the rest in the order of
 :data:`STOP_ORDER`: the trajectory_server first (no new trajectory), then the driver with
@@ -18,11 +20,9 @@ from __future__ import annotations
 
 import ctypes
 import os
-import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +32,7 @@ import yaml
 
 from ..errors import BringupConfigError, ProcessDiedError, ProcessStartError
 from .config import BringupConfig, resolve_parameter_file
+from .graph import RECORDER_NODE, node_fqn
 
 __all__ = [
     "STOP_ORDER",
@@ -39,7 +40,7 @@ __all__ = [
     "Child",
     "Supervisor",
     "installed_executable",
-    "parameter_file_text",
+    "parameter_argument",
     "plan_processes",
 ]
 
@@ -95,22 +96,33 @@ def installed_executable(package: str, executable: str) -> Path:
     return path
 
 
-def parameter_file_text(parameters: Mapping[str, Any]) -> str:
-    """A ROS 2 parameter file applying ``parameters`` to any node (key ``/**``)."""
-    return yaml.safe_dump({"/**": {"ros__parameters": dict(parameters)}}, sort_keys=True)
+def parameter_argument(name: str, value: Any) -> str:
+    """``name:=value`` for ``--ros-args -p``: the value in YAML, as rcl reads it.
+
+    Strings that YAML would read as another type are quoted (``'1.0'``, ``'true'``); lists
+    are YAML flow sequences (``[1, 2, 3]``).
+    """
+    text = yaml.safe_dump(value, default_flow_style=True, width=1 << 20).strip()
+    if text.endswith("\n..."):
+        text = text[: -len("\n...")]
+    elif text.endswith("..."):  # a scalar: yaml's document end marker
+        text = text[:-3].rstrip()
+    return f"{name}:={text}"
 
 
 def plan_processes(
     config: BringupConfig,
-    param_dir: Path,
     extra_parameters: Optional[Mapping[str, Mapping[str, Any]]] = None,
     share: Optional[Callable[[str], Path]] = None,
 ) -> List[ProcessSpec]:
-    """The processes of ``config`` in their start order, writing their parameter files.
+    """The processes of ``config`` in their start order.
+
+    Each node gets ``--ros-args``, the namespace, its parameter files in order, then its
+    parameters (the transport's, the file's, ``extra_parameters``) as ``-p`` (which win over
+    every file), then its ``ros_args``.
 
     Args:
         config: the checked bring-up file.
-        param_dir: folder for the generated parameter files (one ``<node>.yaml`` each).
         extra_parameters: more parameters per node name, winning over the file's (the demo
             sets the driver's ``can_log`` so).
         share: the share folder of a package (default ament_index's), for ``package://``.
@@ -142,18 +154,17 @@ def plan_processes(
             except BringupConfigError as exc:
                 raise BringupConfigError(f"nodes.{name}.parameter_files[{i}]: {exc}") from None
             args += ["--params-file", str(path)]
-        if params:
-            generated = param_dir / f"{name}.yaml"
-            generated.write_text(parameter_file_text(params))
-            args += ["--params-file", str(generated)]
+        for key in sorted(params):
+            args += ["-p", parameter_argument(key, params[key])]
         args += list(node.ros_args)
         package, executable = {
             "driver": config.transport.driver_package,
             "ik_server": ("hybrid_kinematics", "ik_server"),
             "trajectory_server": ("hybrid_trajectory", "trajectory_server"),
         }[name]
-        fqn = f"{ns}/{'epos2_driver' if name == 'driver' else name}"
-        specs[name] = ProcessSpec(package, executable, name, tuple(args), node_fqn=fqn)
+        specs[name] = ProcessSpec(
+            package, executable, name, tuple(args), node_fqn=node_fqn(config, name)
+        )
     if config.transport.simulator:
         specs["simulator"] = ProcessSpec(
             "epos2_sim",
@@ -168,7 +179,7 @@ def plan_processes(
             "bag_record",
             "recorder",
             ("-o", str(Path(config.record.output).expanduser()), *config.record_topics),
-            node_fqn="/bag_record",
+            node_fqn=RECORDER_NODE,
         )
     return [specs[n] for n in START_ORDER if n in specs]
 
@@ -315,7 +326,6 @@ class Supervisor:
         self.log = log
         self.children: Dict[str, Child] = {}
         self.specs: List[ProcessSpec] = []
-        self._param_dir: Optional[Path] = None
         self._stopped: Optional[StopReport] = None
 
     def __enter__(self) -> "Supervisor":
@@ -335,8 +345,7 @@ class Supervisor:
             ProcessStartError: an executable is missing or cannot be started.
             ProcessDiedError: a process exited during its ``ready_after``.
         """
-        self._param_dir = Path(tempfile.mkdtemp(prefix="hybrid_bringup-"))
-        self.specs = plan_processes(self.config, self._param_dir, self.extra_parameters)
+        self.specs = plan_processes(self.config, self.extra_parameters)
         commands = {
             spec.name: [str(installed_executable(spec.package, spec.executable)), *spec.arguments]
             for spec in self.specs
@@ -375,7 +384,7 @@ class Supervisor:
     def stop(self) -> StopReport:
         """Stop every process in :data:`STOP_ORDER` (SIGINT, then SIGKILL after the timeout).
 
-        Idempotent; removes the generated parameter files. Returns the exit statuses.
+        Idempotent. Returns the exit statuses.
         """
         if self._stopped is not None:
             return self._stopped
@@ -398,8 +407,6 @@ class Supervisor:
                     )
                 else:
                     self.log(f"bringup: stopped {name} (exit {code}, {took:.1f} s)")
-        if self._param_dir is not None:
-            shutil.rmtree(self._param_dir, ignore_errors=True)
         self._stopped = report
         return report
 

@@ -10,13 +10,18 @@ in turn, while watching that none of them exits and that no stop was requested:
 * trajectory_server: the ``~/move_linear`` action server and ``~/plan_linear`` are available;
 * recorder: the ``bag_record`` node is in the graph and has subscribed to every recorded
   topic that has a publisher (so the first trajectory is not missed).
+
+Before anything starts, :meth:`StackProbe.check_graph_free` looks at the graph for the
+stack's names (:mod:`.graph`) for :data:`DISCOVERY_WAIT` s: a DDS participant that starts
+sees the others after 0 to 2.7 s (30 fresh rclpy nodes on this 2-core machine, Fast DDS: the
+others' next announcement), so a shorter look can miss a running stack.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import rclpy
 from lifecycle_msgs.srv import GetState  # type: ignore[import-untyped]
@@ -30,19 +35,50 @@ from sensor_msgs.msg import JointState  # type: ignore[import-untyped]
 from hybrid_interfaces.action import MoveLinear  # type: ignore[import-untyped]
 from hybrid_interfaces.srv import ComputeFK, ComputeIK, PlanLinear  # type: ignore[import-untyped]
 
-from ..errors import Interrupted, StartupTimeoutError
+from ..errors import GraphConflictError, Interrupted, StartupTimeoutError
+from .graph import UNKNOWN_NODE, GraphSnapshot, StackNames, conflicts, join_name
 from .processes import Supervisor
 
-__all__ = ["StackProbe"]
+__all__ = ["DISCOVERY_WAIT", "StackProbe", "graph_snapshot"]
+
+#: s, how long a probe looks at the graph before it may say that a name is free.
+DISCOVERY_WAIT = 4.0
+
+
+def graph_snapshot(node: Node, service_prefixes: Sequence[str] = ()) -> GraphSnapshot:
+    """What ``node`` sees of the graph now: nodes, each topic's publishers, served services.
+
+    Only services under ``service_prefixes`` (``/epos2_driver/``...) are looked at, and only
+    those with a server (the graph lists a service that has only clients too: a user's client
+    waiting for the stack is no second stack).
+    """
+    nodes = frozenset(join_name(ns, name) for name, ns in node.get_node_names_and_namespaces())
+    publishers = {
+        topic: frozenset(
+            UNKNOWN_NODE
+            if info.node_name == "_NODE_NAME_UNKNOWN_"
+            else join_name(info.node_namespace, info.node_name)
+            for info in node.get_publishers_info_by_topic(topic)
+        )
+        for topic, _ in node.get_topic_names_and_types()
+    }
+    services = frozenset(
+        name
+        for name, _ in node.get_service_names_and_types()
+        if name.startswith(tuple(service_prefixes)) and node.count_services(name) > 0
+    )
+    return GraphSnapshot(nodes, {t: p for t, p in publishers.items() if p}, services)
 
 
 class StackProbe:
     """An rclpy node that checks the stack's interfaces and spins on demand.
 
     Args:
-        node_name: the probe node's name.
+        node_name: the probe node's name (:func:`.graph.probe_name`: one per process).
         stop: set by the signal handlers: waits raise :class:`Interrupted`.
         args: rclpy's command line (``--ros-args`` of this process), default none.
+        namespace: the stack's namespace (the probe's own: another stack's probe there is
+            seen by :meth:`check_graph_free`).
     """
 
     def __init__(
@@ -50,13 +86,16 @@ class StackProbe:
         node_name: str,
         stop: threading.Event,
         args: Optional[List[str]] = None,
+        namespace: str = "",
     ):
         self.context = rclpy.Context()
         # no rclpy signal handlers: the caller's own ones stop the stack in order
         rclpy.init(
             args=args or [], context=self.context, signal_handler_options=SignalHandlerOptions.NO
         )
-        self.node: Node = rclpy.create_node(node_name, context=self.context)
+        self.node: Node = rclpy.create_node(
+            node_name, namespace=namespace or "/", context=self.context
+        )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.stop_event = stop
@@ -110,6 +149,29 @@ class StackProbe:
             client.remove_pending_request(future)
             if time.monotonic() >= end:
                 raise StartupTimeoutError(f"{what}: no answer within {timeout:g} s")
+
+    def check_graph_free(self, names: StackNames, wait: float = DISCOVERY_WAIT) -> None:
+        """Look at the graph for ``wait`` s; then refuse if a name of ``names`` was there.
+
+        The whole wait also when something is found early: each process of another stack is
+        its own DDS participant, discovered on its own, and the message names all it can.
+
+        Raises:
+            GraphConflictError: naming what is there already (one line).
+            Interrupted: SIGINT or SIGTERM arrived.
+        """
+        own = self.node.get_fully_qualified_name()
+        prefixes = [n + "/" for n in names.nodes]
+        seen = GraphSnapshot()
+        end = time.monotonic() + wait
+        while True:
+            seen = seen.merged(graph_snapshot(self.node, prefixes))
+            if time.monotonic() >= end:
+                break
+            self.spin_once(0.1)
+        found = conflicts(names, seen, own)
+        if found:
+            raise GraphConflictError(found, self.node.get_namespace())
 
     # --- the checks of each process -------------------------------------------------------
 

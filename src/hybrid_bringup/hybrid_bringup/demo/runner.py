@@ -117,6 +117,7 @@ def run_demo(
     stop: threading.Event,
     robot: Any,
     log: Callable[[str], None] = print,
+    probe: Optional[Any] = None,
 ) -> DemoResult:
     """Run the experiment; never raises for a failed step (see :class:`DemoResult`).
 
@@ -127,7 +128,10 @@ def run_demo(
         stop: set by SIGINT / SIGTERM: the run stops the stack and ends.
         robot: the kinematics (poses of the measured joints, the report's forward kinematics).
         log: where the demo's lines go.
+        probe: the :class:`~..bringup.readiness.StackProbe` that checked the graph (closed
+            at the end); None: one is made (named :func:`~..bringup.graph.probe_name`).
     """
+    from ..bringup.graph import probe_name
     from ..bringup.processes import Supervisor
     from ..bringup.readiness import StackProbe
 
@@ -137,7 +141,6 @@ def run_demo(
     out_dir = out_dir.resolve()
     can_log = out_dir / "can.log"
     supervisor: Optional[Supervisor] = None
-    probe: Optional[StackProbe] = None
     try:
         step("prepare")
         prepare_output(out_dir, log)
@@ -147,7 +150,8 @@ def run_demo(
         supervisor = Supervisor(
             config, extra_parameters={"driver": {"can_log": str(can_log)}}, log=lambda _: None
         )
-        probe = StackProbe("demo", stop)
+        if probe is None:
+            probe = StackProbe(probe_name("demo"), stop, namespace=config.namespace)
         supervisor.start()
         took = probe.wait_until_up(supervisor)
         log(
