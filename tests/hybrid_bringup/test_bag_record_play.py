@@ -2,7 +2,9 @@
 ROS_DOMAIN_ID): a latched message published before the recorder started is recorded, every
 message's bytes are stored as sent, SIGINT closes a readable bag; replay at rate 1 and 2
 keeps the recorded spacing (tolerance below), delivers the same bytes, and --clock drives
-/clock from the bag's time; bad arguments get exit code 2 and one line.
+/clock from the bag's time; bad arguments get exit code 2 and one line. Into a graph with a
+live publisher, bag_play leaves out that topic and every command topic (one line) unless
+they are named in --topics, and refuses --clock beside another /clock.
 """
 
 import signal
@@ -18,8 +20,9 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from ros_helpers import NodeProcess  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
-from hybrid_bringup.bags import BagReader  # noqa: E402
+from hybrid_bringup.bags import BagReader, BagWriter, TopicQos  # noqa: E402
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 
 JS, STATUS = "/bagtest/joint_states", "/bagtest/motion_status"
@@ -249,3 +252,101 @@ def test_with_use_sim_time_the_recorder_records_before_any_clock(client, tmp_pat
         rec.stop()
         client.node.destroy_publisher(pub)
     assert f"closed {bag}: 5 messages on 1 topics" in rec.log_path.read_text()
+
+
+TRAJ = "/bagtest/joint_trajectory"
+
+
+@pytest.fixture(scope="module")
+def stack_bag(tmp_path_factory):
+    """A bag as the demo records one: joint states, a trajectory, a (latched) status."""
+    path = tmp_path_factory.mktemp("stackbag") / "bag"
+    t0 = time.time_ns()
+    traj = JointTrajectory(joint_names=["leg_a"])
+    traj.points = [JointTrajectoryPoint(positions=[0.31])]
+    traj.points[0].time_from_start.sec = 1
+    with BagWriter(path) as bag:
+        bag.add_topic(JS, "sensor_msgs/msg/JointState")
+        bag.add_topic(TRAJ, "trajectory_msgs/msg/JointTrajectory")
+        bag.add_topic(
+            STATUS,
+            "hybrid_interfaces/msg/MotionStatus",
+            [TopicQos(durability="transient_local", depth=1)],
+        )
+        for i in range(3):
+            msg = JointState(name=["leg_a"], position=[0.3 + 1e-3 * i])
+            bag.write(JS, serialize_message(msg), t0 + i * 50_000_000)
+        bag.write(TRAJ, serialize_message(traj), t0 + 60_000_000)
+        status = MotionStatus(state=MotionStatus.FINISHED, reason="old")
+        bag.write(STATUS, serialize_message(status), t0 + 120_000_000)
+    return path
+
+
+def replay(client, bag, args, tmp_path, listen):
+    """Run bag_play on ``bag`` while counting what arrives on the ``listen`` topics."""
+    got = {topic: [] for topic in listen}
+    subs = [
+        client.node.create_subscription(kind, topic, got[topic].append, qos, raw=True)
+        for topic, (kind, qos) in listen.items()
+    ]
+    play = NodeProcess("hybrid_bringup", "bag_play", [str(bag), *args], log_dir=tmp_path)
+    try:
+        client.spin_until(lambda: not play.alive(), 40.0, "bag_play to end", play)
+        client.spin(0.3)
+        code = play.wait(1.0)
+    finally:
+        play.stop()
+        for sub in subs:
+            client.node.destroy_subscription(sub)
+    return code, play.log_path.read_text(), {t: len(m) for t, m in got.items()}
+
+
+LISTEN = {
+    JS: (JointState, 10),
+    TRAJ: (JointTrajectory, 10),
+    STATUS: (MotionStatus, LATCHED),
+}
+
+
+def test_into_a_live_graph_the_live_topic_and_the_commands_are_left_out(
+    stack_bag, client, tmp_path
+):
+    live = client.node.create_publisher(JointState, JS, 10)  # a running driver's joint states
+    try:
+        args = ["--wait-for-subscribers", "10"]
+        code, out, got = replay(client, stack_bag, args, tmp_path, LISTEN)
+    finally:
+        client.node.destroy_publisher(live)
+    assert code == 0, out
+    line = (
+        f"bag_play: not replaying {TRAJ} (command topic: old motions); {JS} (published live "
+        "by /bag_test_client): name a topic in --topics to replay it anyway"
+    )
+    assert line in out.splitlines(), out
+    assert got == {JS: 0, TRAJ: 0, STATUS: 1}, out
+    assert "done: 1 messages published" in out
+
+
+def test_topics_named_are_replayed_even_beside_a_live_publisher(stack_bag, client, tmp_path):
+    live = client.node.create_publisher(JointState, JS, 10)
+    try:
+        args = ["--topics", JS, TRAJ, "--wait-for-subscribers", "10"]
+        code, out, got = replay(client, stack_bag, args, tmp_path, LISTEN)
+    finally:
+        client.node.destroy_publisher(live)
+    assert code == 0, out
+    assert "not replaying" not in out
+    assert got == {JS: 3, TRAJ: 1, STATUS: 0}, out
+
+
+def test_clock_is_refused_beside_another_clock(stack_bag, client, tmp_path):
+    other = client.node.create_publisher(Clock, "/clock", 10)
+    try:
+        code, out, got = replay(client, stack_bag, ["--clock"], tmp_path, {})
+    finally:
+        client.node.destroy_publisher(other)
+    assert code == 2, out
+    assert out.strip().splitlines() == [
+        "bag_play: error: --clock: /clock is published by /bag_test_client already (two "
+        "clocks would fight)"
+    ]

@@ -1,5 +1,6 @@
 """The replay's timing without DDS: rate factor, topic selection, start offset, /clock ticks,
-bad options, and the --restamp rewrite of header.stamp; the recorder's QoS choice."""
+bad options, and the --restamp rewrite of header.stamp; the recorder's QoS choice; what is
+left out of a replay into a running stack (command topics, topics published live)."""
 
 import sys
 from pathlib import Path
@@ -20,7 +21,13 @@ from hybrid_bringup.bags.recording import (  # noqa: E402
     selected,
     subscription_qos,
 )
-from hybrid_bringup.bags.replay import ClockTick, ScheduledMessage, clock_ticks  # noqa: E402
+from hybrid_bringup.bags.replay import (  # noqa: E402
+    COMMAND_TYPES,
+    ClockTick,
+    ScheduledMessage,
+    clock_ticks,
+    select_topics,
+)
 from hybrid_bringup.errors import BagError, ReplayOptionError  # noqa: E402
 
 T0 = 5_000_000_000_000
@@ -149,3 +156,59 @@ def test_the_recorder_matches_its_publishers_qos():
     assert not selected("/a/_action/feedback", [], True)  # hidden, as in ros2 bag --all
     with pytest.raises(BagError, match="durability 'sticky'"):
         TopicQos(durability="sticky")
+
+
+# --- what is safe to replay into a running stack --------------------------------------------
+
+BAG_TOPICS = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/epos2_driver/joint_trajectory": "trajectory_msgs/msg/JointTrajectory",
+    "/epos2_driver/motion_status": "hybrid_interfaces/msg/MotionStatus",
+    "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+}
+
+
+def test_by_default_command_topics_and_live_topics_are_left_out_in_one_line():
+    live = {
+        "/joint_states": {"/epos2_driver"},
+        "/epos2_driver/motion_status": {"/epos2_driver"},
+        "/rosout": {"/epos2_driver"},
+    }
+    chosen = select_topics(BAG_TOPICS, None, live)
+    assert chosen.replayed == ("/diagnostics",)
+    assert chosen.commands == ("/epos2_driver/joint_trajectory",)
+    assert chosen.live == {
+        "/epos2_driver/motion_status": ("/epos2_driver",),
+        "/joint_states": ("/epos2_driver",),
+    }
+    line = chosen.skipped_line()
+    assert "\n" not in line and len(line) < 240
+    assert line == (
+        "not replaying /epos2_driver/joint_trajectory (command topic: old motions); "
+        "/epos2_driver/motion_status, /joint_states (published live by /epos2_driver): "
+        "name a topic in --topics to replay it anyway"
+    )
+
+
+def test_into_an_empty_graph_everything_but_the_commands_is_replayed():
+    chosen = select_topics(BAG_TOPICS, None, {})
+    assert chosen.replayed == (
+        "/diagnostics",
+        "/epos2_driver/motion_status",
+        "/joint_states",
+    )
+    assert chosen.commands == ("/epos2_driver/joint_trajectory",) and not chosen.live
+
+
+def test_topics_named_are_replayed_whatever_they_are():
+    live = {"/joint_states": {"/epos2_driver"}}
+    named = ["/joint_states", "/epos2_driver/joint_trajectory"]
+    chosen = select_topics(BAG_TOPICS, named, live)
+    assert chosen.replayed == ("/epos2_driver/joint_trajectory", "/joint_states")
+    assert chosen.skipped_line() == ""
+
+
+def test_a_bag_without_commands_or_live_topics_says_nothing():
+    chosen = select_topics({"/joint_states": "sensor_msgs/msg/JointState"}, None, {"/x": {"/a"}})
+    assert chosen.replayed == ("/joint_states",) and chosen.skipped_line() == ""
+    assert "trajectory_msgs/msg/JointTrajectory" in COMMAND_TYPES

@@ -10,11 +10,18 @@ bag's time, so that nodes with ``use_sim_time`` follow the bag. ``--restamp TOPI
 replayed trajectory's recorded stamp lies in the past). ``--delay S`` waits before the
 first message (for the subscribers to match), ``--wait-for-subscribers`` waits until each
 replayed topic has a subscriber. Exits 0 when done; SIGINT/SIGTERM stop it cleanly (exit 0).
+
+Into a running stack it is safe by default (:func:`.bags.replay.select_topics`): without
+``--topics`` it first looks at the graph for the discovery wait, then leaves out the command
+topics (trajectories: they would move the live robot) and every topic someone publishes
+already (a live driver's ``/joint_states``: two sources), in one line; ``--topics`` replays
+what it names. ``--clock`` is refused (exit 2) while another node publishes ``/clock``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import threading
@@ -28,6 +35,8 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]
 
+from hybrid_bringup.bringup.graph import GraphSnapshot
+from hybrid_bringup.bringup.readiness import DISCOVERY_WAIT, graph_snapshot
 from hybrid_bringup.bringup.signals import install_stop_handlers
 
 from .bag_record_node import message_class, rclpy_qos
@@ -38,10 +47,11 @@ from .bags.replay import (
     ReplayOptions,
     ReplayPlan,
     plan_replay,
+    select_topics,
     zero_header_stamp,
 )
 from .bags.writer import TopicQos
-from .errors import BagError
+from .errors import BagError, ReplayOptionError
 
 #: QoS of a replayed topic whose recording has no offered profile.
 DEFAULT_QOS = TopicQos(reliability="reliable", durability="volatile", depth=10)
@@ -54,7 +64,13 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     )
     parser.add_argument("bag", help="the bag's folder")
     parser.add_argument("-r", "--rate", type=float, default=1.0, help="speed factor (2: twice)")
-    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
+    parser.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        help="only these topics, also command topics and topics published live (default: "
+        "every topic but those)",
+    )
     parser.add_argument(
         "--clock",
         nargs="?",
@@ -95,26 +111,37 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 class BagPlayer(Node):
     """Publishers of the replayed topics (and /clock) and the loop that publishes them.
 
-    Args:
-        topics: the replayed topics' facts (type, recorded QoS).
-        clock: publish /clock.
+    The node starts without publishers (:meth:`live_publishers` looks at the graph first);
+    :meth:`open` creates them.
     """
 
-    def __init__(self, topics: Sequence[BagTopic], clock: bool) -> None:
+    def __init__(self) -> None:
         super().__init__("bag_play")
         self._outputs: Dict[str, Any] = {}
+        self._clock_pub: Optional[Any] = None
+
+    def live_publishers(self, wait: float, stop: threading.Event) -> Dict[str, frozenset]:
+        """Topic -> the other nodes publishing it, as seen over ``wait`` s (or until stop)."""
+        seen = GraphSnapshot()
+        end = time.monotonic() + wait
+        while True:
+            seen = seen.merged(graph_snapshot(self))
+            if time.monotonic() >= end or stop.wait(0.1):
+                break
+        own = self.get_fully_qualified_name()
+        return {t: n - {own} for t, n in seen.publishers.items() if n - {own}}
+
+    def open(self, topics: Sequence[BagTopic], clock: bool) -> None:
+        """The publishers of ``topics`` (the recorded QoS) and, with ``clock``, of /clock."""
         for topic in topics:
             qos = topic.qos[0] if topic.qos else DEFAULT_QOS
             self._outputs[topic.name] = self.create_publisher(
                 message_class(topic.msgtype), topic.name, rclpy_qos(qos)
             )
-        self._clock_pub = (
-            self.create_publisher(
+        if clock:
+            self._clock_pub = self.create_publisher(
                 Clock, "/clock", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             )
-            if clock
-            else None
-        )
 
     def unmatched(self) -> List[str]:
         """Replayed topics without a subscriber yet."""
@@ -199,13 +226,6 @@ def main(argv: Optional[List[str]] = None) -> int:
         if unknown:
             raise BagError(f"--restamp: topic(s) {', '.join(unknown)} not in the bag")
         messages = list(bag.messages())
-        plan = plan_replay([(m.stamp_ns, m.topic) for m in messages], bag.start_ns, options)
-        if messages and not plan.messages:
-            length = (max(m.stamp_ns for m in messages) - bag.start_ns) * 1e-9
-            raise BagError(
-                f"--start-offset {args.start_offset:g}: nothing to replay, the bag's last "
-                f"message is {length:.3f} s after its first"
-            )
     except BagError as exc:
         print(f"bag_play: error: {exc}", file=sys.stderr)
         sys.exit(2)
@@ -215,8 +235,32 @@ def main(argv: Optional[List[str]] = None) -> int:
     code = 0
     player: Optional[BagPlayer] = None
     try:
+        player = BagPlayer()
+        live: Dict[str, frozenset] = {}
+        if args.topics is None or args.clock is not None:
+            live = player.live_publishers(DISCOVERY_WAIT, stop)
+        if args.clock is not None and live.get("/clock"):
+            raise _Refused(
+                f"--clock: /clock is published by {', '.join(sorted(live['/clock']))} "
+                "already (two clocks would fight)"
+            )
+        selection = select_topics(
+            {name: t.msgtype for name, t in topics.items()}, args.topics, live
+        )
+        if selection.skipped_line():
+            print(f"bag_play: {selection.skipped_line()}", flush=True)
+        if not selection.replayed:
+            raise _Refused("nothing to replay: every topic of the bag was left out (above)")
+        options = dataclasses.replace(options, topics=selection.replayed)
+        plan = plan_replay([(m.stamp_ns, m.topic) for m in messages], bag.start_ns, options)
+        if not plan.messages:
+            length = (max(m.stamp_ns for m in messages) - bag.start_ns) * 1e-9
+            raise _Refused(
+                f"--start-offset {args.start_offset:g}: nothing to replay, the bag's last "
+                f"message is {length:.3f} s after its first"
+            )
         replayed = sorted({m.topic for m in plan.messages})
-        player = BagPlayer([topics[t] for t in replayed], args.clock is not None)
+        player.open([topics[t] for t in replayed], args.clock is not None)
         if args.wait_for_subscribers > 0.0:
             end = time.monotonic() + args.wait_for_subscribers
             while player.unmatched() and time.monotonic() < end and not stop.is_set():
@@ -240,6 +284,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"bag_play: {'stopped' if stop.is_set() else 'done'}: {published} messages published",
             flush=True,
         )
+    except (_Refused, ReplayOptionError) as exc:
+        print(f"bag_play: error: {exc}", file=sys.stderr)
+        code = 2
     except BagError as exc:
         print(f"bag_play: error: {exc}", file=sys.stderr)
         code = 1
@@ -250,6 +297,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+class _Refused(Exception):
+    """A replay that would do nothing or harm: one line, exit 2."""
 
 
 if __name__ == "__main__":

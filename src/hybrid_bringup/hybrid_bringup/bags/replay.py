@@ -8,7 +8,13 @@ time reached, ``t0 + R * elapsed`` (so nodes with ``use_sim_time`` see the bag's
 ``R`` times real time), from the replay's start to its last message.
 
 :func:`plan_replay` makes the :class:`ReplayPlan`; :meth:`ReplayPlan.events` is the single
-time-ordered list the player works through. :func:`zero_header_stamp` is the ``--restamp``
+time-ordered list the player works through.
+
+What is safe to replay into a graph that may hold a running stack is :func:`select_topics`:
+without ``--topics``, a command topic (a trajectory for a driver: old trajectories would move
+the live robot) and a topic that someone on the graph publishes already (``/joint_states``
+of a running driver: two sources of one state) are left out, and said so; a topic named in
+``--topics`` is replayed whatever it is. :func:`zero_header_stamp` is the ``--restamp``
 rewrite: ``header.stamp`` set to zero in the serialized bytes (ROS's "now" for a
 trajectory), everything else unchanged.
 """
@@ -18,12 +24,27 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator, List, Optional, Sequence, Tuple, Union, cast
+from typing import (
+    AbstractSet,
+    Dict,
+    Iterable,
+    Iterator,
+    List,
+    Mapping,
+    Optional,
+    Sequence,
+    Tuple,
+    Union,
+    cast,
+)
 
 from ..errors import ReplayOptionError
 
 __all__ = [
+    "COMMAND_TYPES",
     "DEFAULT_CLOCK_HZ",
+    "TopicSelection",
+    "select_topics",
     "ReplayOptions",
     "ScheduledMessage",
     "ClockTick",
@@ -35,6 +56,68 @@ __all__ = [
 
 #: ``--clock`` without a rate: ticks per second of wall time (ros2 bag play's default).
 DEFAULT_CLOCK_HZ = 100.0
+#: Message types that command a driver: replayed only when named in ``--topics``.
+COMMAND_TYPES = frozenset(
+    {
+        "trajectory_msgs/msg/JointTrajectory",
+        "trajectory_msgs/msg/MultiDOFJointTrajectory",
+    }
+)
+
+
+@dataclass(frozen=True)
+class TopicSelection:
+    """The topics a replay publishes, and the ones it leaves out with the reason.
+
+    Attributes:
+        replayed: topics to publish, sorted.
+        commands: command topics left out (:data:`COMMAND_TYPES`), sorted.
+        live: topics left out because others publish them: topic -> those nodes, sorted.
+    """
+
+    replayed: Tuple[str, ...]
+    commands: Tuple[str, ...] = ()
+    live: Mapping[str, Tuple[str, ...]] = field(default_factory=dict)
+
+    def skipped_line(self) -> str:
+        """One line saying what was left out and how to replay it anyway ("" for nothing)."""
+        parts = []
+        if self.commands:
+            parts.append(f"{', '.join(self.commands)} (command topic: old motions)")
+        if self.live:
+            nodes = sorted({n for ns in self.live.values() for n in ns})
+            shown = ", ".join(nodes[:3]) + (f" +{len(nodes) - 3} more" if len(nodes) > 3 else "")
+            parts.append(f"{', '.join(sorted(self.live))} (published live by {shown})")
+        if not parts:
+            return ""
+        return f"not replaying {'; '.join(parts)}: name a topic in --topics to replay it anyway"
+
+
+def select_topics(
+    bag_topics: Mapping[str, str],
+    named: Optional[Sequence[str]],
+    live_publishers: Mapping[str, AbstractSet[str]],
+) -> TopicSelection:
+    """What a replay publishes (see the module's docstring).
+
+    Args:
+        bag_topics: the bag's topics and their types (``sensor_msgs/msg/JointState``).
+        named: the ``--topics`` given (each replayed, asked by name); None for none.
+        live_publishers: topic -> nodes publishing it on the graph now (the player not
+            among them).
+    """
+    if named is not None:
+        return TopicSelection(tuple(sorted(set(named))))
+    replayed, commands = [], []
+    live: Dict[str, Tuple[str, ...]] = {}
+    for topic, msgtype in sorted(bag_topics.items()):
+        if msgtype in COMMAND_TYPES:
+            commands.append(topic)
+        elif live_publishers.get(topic):
+            live[topic] = tuple(sorted(live_publishers[topic]))
+        else:
+            replayed.append(topic)
+    return TopicSelection(tuple(replayed), tuple(commands), live)
 
 
 @dataclass(frozen=True)
