@@ -141,6 +141,15 @@ def test_the_summary_says_every_move_succeeded_without_underflow_on_the_line(run
     assert abs(line["goal_position_m"][1] - line["start_position_m"][1]) == pytest.approx(
         0.04, abs=1e-3
     )
+    # the printed table's final error is summary.json's, move by move
+    rows = {
+        cells[0]: cells
+        for cells in (line.split() for line in proc.stdout.splitlines())
+        if cells and cells[0] in summary["moves"] and cells[-1] == "ok"
+    }
+    assert list(rows) == list(summary["moves"]), proc.stdout
+    for name, move in summary["moves"].items():
+        assert rows[name][4] == f"{move['final_position_error_m'] * 1000:.4f}", proc.stdout
 
 
 def test_the_bag_holds_the_four_topics(run):

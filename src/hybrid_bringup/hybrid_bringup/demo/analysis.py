@@ -404,6 +404,10 @@ class LogAnalysis:
         log_start: s, first frame's time.
         log_end: s, last frame's time.
         actual: every SYNC sample of the log.
+        velocity_limits, acceleration_limits: the description's, joint order.
+        position_lower, position_upper: the description's joint limits, joint order.
+        home_joints: the description's home pose, joint order.
+        home_tool_y: m, tool0's y at the home pose (where the line passes home).
     """
 
     joint_map: JointMap
@@ -424,6 +428,10 @@ class LogAnalysis:
     actual: ActualSamples
     velocity_limits: Tuple[float, ...] = ()
     acceleration_limits: Tuple[float, ...] = ()
+    position_lower: Tuple[float, ...] = ()
+    position_upper: Tuple[float, ...] = ()
+    home_joints: Tuple[float, ...] = ()
+    home_tool_y: float = 0.0
     extra: Dict[str, Any] = field(default_factory=dict)
 
     def joint_map_limits(self, kind: str) -> Tuple[float, ...]:
@@ -597,4 +605,8 @@ def analyse(
         actual=actual,
         velocity_limits=tuple(float(v) for v in robot.description.limits.velocity),
         acceleration_limits=tuple(float(v) for v in robot.description.limits.acceleration),
+        position_lower=tuple(float(v) for v in robot.description.limits.lower),
+        position_upper=tuple(float(v) for v in robot.description.limits.upper),
+        home_joints=tuple(float(v) for v in robot.home_joints),
+        home_tool_y=float(np.asarray(robot.forward(robot.home_joints))[1, 3]),
     )

@@ -14,6 +14,8 @@ from typing import Any, List, Optional
 
 import numpy as np
 
+from .paper import HALF_LINE
+
 __all__ = [
     "HALF_LENGTH",
     "SHORT_HALF_LENGTH",
@@ -23,7 +25,7 @@ __all__ = [
 ]
 
 #: m, the paper's half line: the tool goes from E_home - 0.1 m j_b to E_home + 0.1 m j_b.
-HALF_LENGTH = 0.1
+HALF_LENGTH = HALF_LINE
 #: m, the half line of the short form (CI): the same moves, 0.04 m of line.
 SHORT_HALF_LENGTH = 0.02
 #: The paper's time law (MoveLinear's ``time_law``).

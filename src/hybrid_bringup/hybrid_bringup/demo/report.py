@@ -25,7 +25,13 @@ from ..errors import AnalysisError, ReportError
 from .analysis import LogAnalysis, MoveAnalysis, analyse
 from .can_log import DEFAULT_MASTER_NODE_ID, read_can_log
 from .outcome import MoveOutcome
-from .plots import plot_accelerations, plot_leg_strokes, plot_serial_joints, plot_velocities
+from .plots import (
+    plot_accelerations,
+    plot_leg_strokes,
+    plot_line_deviation,
+    plot_serial_joints,
+    plot_velocities,
+)
 from .snapshots import plot_snapshots
 from .summary import build_summary, write_summary
 
@@ -39,6 +45,7 @@ SUMMARY_FILE = "summary.json"
 PLOT_FILES: Dict[str, str] = {
     "joints_serial": "fig10a_serial_joints.png",
     "joints_legs": "fig10b_leg_strokes.png",
+    "line_deviation": "line_deviation.png",
     "velocities": "joint_velocities.png",
     "accelerations": "joint_accelerations.png",
     "snapshots": "fig7_snapshots.png",
@@ -129,8 +136,9 @@ def write_report(
         for T in (line.outcome.start_pose, line.outcome.goal_pose)
     )
     try:
-        plot_serial_joints(line, out / PLOT_FILES["joints_serial"])
-        plot_leg_strokes(line, out / PLOT_FILES["joints_legs"])
+        plot_serial_joints(analysis, line, out / PLOT_FILES["joints_serial"])
+        plot_leg_strokes(analysis, line, out / PLOT_FILES["joints_legs"])
+        plot_line_deviation(line, out / PLOT_FILES["line_deviation"])
         plot_velocities(analysis, line, out / PLOT_FILES["velocities"])
         plot_accelerations(analysis, line, out / PLOT_FILES["accelerations"])
         plot_snapshots(
@@ -139,9 +147,10 @@ def write_report(
             out / PLOT_FILES["snapshots"],
             snapshots=snapshots,
             line=np.array([s, g]),
+            tool_positions=line.commanded_tool[:, :3, 3],
         )
     except OSError as exc:
         raise ReportError(f"cannot write the plots into {out}: {exc.strerror or exc}") from None
-    summary = build_summary(analysis, Path(can_log).name, PLOT_FILES)
+    summary = build_summary(analysis, Path(can_log).name, PLOT_FILES, line)
     write_summary(out / SUMMARY_FILE, summary)
     return summary

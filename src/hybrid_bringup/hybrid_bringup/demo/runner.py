@@ -347,17 +347,24 @@ class _Client:
 
 
 def format_summary(result: DemoResult) -> str:
-    """The short table printed at the end: one row per move, then the report's key numbers."""
+    """The short table printed at the end: one row per move, then the report's key numbers.
+
+    "final error" is summary.json's ``final_position_error_m`` (the drives' last position
+    before the result, from the CAN log): the same number in both places ("-" without a
+    report). The action result's own error is ``result_tool_position_error_m`` there.
+    """
+    moves = (result.summary or {}).get("moves") or {}
     rows = []
     for m in result.moves:
         length = float(np.linalg.norm(m.goal_pose[:3, 3] - m.start_pose[:3, 3]))
+        final = (moves.get(m.name) or {}).get("final_position_error_m")
         rows.append(
             [
                 m.name,
                 f"{length * 1000:.1f}",
                 "-" if math.isnan(m.planned_duration) else f"{m.planned_duration:.2f}",
                 f"{m.ended_at - m.sent_at:.2f}",
-                f"{m.tool_position_error * 1000:.3f}" if m.tool_position_error >= 0 else "-",
+                f"{final * 1000:.4f}" if final is not None else "-",
                 "ok" if m.succeeded else f"FAILED ({m.error_code})",
             ]
         )
@@ -392,14 +399,8 @@ def _summary_lines(summary: Dict[str, Any]) -> List[str]:
             "largest deviation from the line: commanded "
             + (f"{commanded * 1000:.4f} mm" if commanded is not None else "-")
             + ", simulated actual "
-            + (f"{actual * 1000:.3f} mm" if actual is not None else "-")
+            + (f"{actual * 1000:.4f} mm" if actual is not None else "-")
         )
-    moves = summary.get("moves") or {}
-    if isinstance(moves, dict) and moves:
-        last_name, last = list(moves.items())[-1]
-        error = last.get("final_position_error_m") if isinstance(last, dict) else None
-        if error is not None:
-            lines.append(f"final pose error ({last_name}): {error * 1000:.3f} mm")
     return lines
 
 

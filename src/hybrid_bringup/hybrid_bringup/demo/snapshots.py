@@ -15,6 +15,12 @@ drawing in base_link, every point computed by :mod:`hybrid_kinematics` for that 
 
 So a wrong forward kinematics or a wrong joint decoding shows as a robot that does not reach
 the path; nothing of it is a stored picture.
+
+The snapshots stand at even steps along the line (-100, -50, 0, +50, +100 mm for the paper's
+line), as in the paper's Fig. 7, not at even steps of time (the cubic time law spends more
+time near the ends): :func:`line_snapshots` interpolates the commanded knots' joints at those
+fractions of the line (the knots are 20 ms apart; linear interpolation of the joints there
+moves the tool by well under a micrometre).
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from hybrid_kinematics import HybridRobot
 
 from .plots import pyplot
 
-__all__ = ["robot_points", "snapshot_indices", "plot_snapshots"]
+__all__ = ["robot_points", "snapshot_indices", "line_snapshots", "plot_snapshots"]
 
 _TOOL_AXIS_LENGTH = 0.04
 
@@ -72,6 +78,32 @@ def snapshot_indices(count: int, snapshots: int) -> np.ndarray:
     return np.unique(np.linspace(0, count - 1, max(1, min(snapshots, count))).round().astype(int))
 
 
+def line_snapshots(
+    joints: np.ndarray, tool_positions: np.ndarray, line: Any, snapshots: int
+) -> np.ndarray:
+    """(snapshots, 7) joints at even fractions 0, 1/(n-1), ..., 1 of the line ``a`` -> ``b``.
+
+    Args:
+        joints: (N, 7) the commanded knots along the move.
+        tool_positions: (N, 3) their tool0 positions (forward kinematics).
+        line: (2, 3) the line's start and end.
+        snapshots: how many, >= 1 (1: the line's middle).
+
+    The knots' fraction along the line (the projection, clipped to [0, 1]) must rise along
+    the move (a straight MoveLinear); the knots where it stands still (the hold before the
+    motion) are passed over.
+    """
+    q = np.asarray(joints, dtype=float).reshape(-1, 7)
+    p = np.asarray(tool_positions, dtype=float).reshape(-1, 3)
+    a, b = (np.asarray(v, dtype=float) for v in np.asarray(line, dtype=float).reshape(2, 3))
+    d = b - a
+    u = np.clip((p - a) @ d / float(d @ d), 0.0, 1.0)
+    rising = np.concatenate(([True], np.diff(u) > 0.0))
+    u, q = u[rising], q[rising]
+    targets = np.linspace(0.0, 1.0, snapshots) if snapshots > 1 else np.array([0.5])
+    return np.column_stack([np.interp(targets, u, q[:, j]) for j in range(q.shape[1])])
+
+
 def _line(ax: Any, a: np.ndarray, b: np.ndarray, **kw: Any) -> None:
     ax.plot([a[0], b[0]], [a[1], b[1]], [a[2], b[2]], **kw)
 
@@ -83,7 +115,8 @@ def plot_snapshots(
     *,
     snapshots: int = 5,
     line: Any = None,
-    title: str = "The robot along the line (Fig. 7), drawn from the kinematics",
+    tool_positions: Any = None,
+    title: str = "The robot at even steps along the line (Fig. 7), drawn from the kinematics",
 ) -> Path:
     """Draw ``snapshots`` robots of (N, 7) ``joints`` into one 3-D figure (PNG).
 
@@ -91,8 +124,10 @@ def plot_snapshots(
         robot: the kinematics.
         joints: the joint vectors along the move (e.g. the commanded knots).
         path: the PNG to write.
-        snapshots: how many robots to draw (evenly spread, first and last included).
+        snapshots: how many robots to draw (first and last included).
         line: optional (2, 3) start and end of the commanded line, drawn dashed.
+        tool_positions: (N, 3) tool0 of ``joints``; with ``line``, the robots stand at even
+            steps along the line (:func:`line_snapshots`), else at evenly spread knots.
         title: the figure's title.
 
     Returns:
@@ -100,6 +135,8 @@ def plot_snapshots(
     """
     plt = pyplot()
     q = np.asarray(joints, dtype=float).reshape(-1, 7)
+    if line is not None and tool_positions is not None:
+        q = line_snapshots(q, tool_positions, line, snapshots)
     idx = snapshot_indices(q.shape[0], snapshots)
     fig = plt.figure(figsize=(11, 5.2))
     views = ((22.0, -60.0, "perspective"), (0.0, -90.0, "front (x-z plane, seen from -y)"))
@@ -111,7 +148,8 @@ def plot_snapshots(
             pts = robot_points(robot, q[i])
             color = cmap(n / max(1, len(idx) - 1))
             kw = {"color": color, "lw": 1.4}
-            label = f"y = {1e3 * pts['E'][1]:+.0f} mm" if v == 0 else None
+            y_mm = round(1e3 * float(pts["E"][1]))
+            label = (f"y = {y_mm:+d} mm" if y_mm else "y = 0 mm") if v == 0 else None
             _line(ax, pts["P1A"], pts["P1C"], color="0.35", lw=2.0)
             _line(ax, pts["P1A"], pts["P1B"], color="0.35", lw=1.0)
             _line(ax, pts["P1C"], pts["P1B"], color="0.35", lw=1.0)

@@ -29,6 +29,14 @@ key                               unit     meaning
                                            (where the actual one is)
 ``moves``                         -        one object per move, by name, in run order (below)
 ``plots``                         -        PNG file names (same folder) by plot
+``paper``                         m, rad   what the paper gives beside ours: ``source``;
+                                           ``half_line_m`` (``paper``, ``run``); ``joints``,
+                                           per joint: ``paper_range``, ``description_range``,
+                                           ``line_range`` (the line move's knots),
+                                           ``paper_home``, ``description_home``,
+                                           ``line_at_home`` (the knots where the tool passes
+                                           the home pose's y); null where the paper gives
+                                           nothing (tool_roll's range, leg_b's home)
 ================================  =======  ====================================================
 
 Keys of each move:
@@ -58,11 +66,16 @@ key                                             unit     meaning
 ``commanded_max_orientation_deviation_rad``     rad      largest rotation from the constant
                                                          orientation (null if it changes)
 ``actual_max_orientation_deviation_rad``        rad      the same, simulated actual
-``final_position_error_m``                      m        last actual sample vs the goal pose
+``final_position_error_m``                      m        last actual sample (at or before the
+                                                         result) vs the goal pose; the demo's
+                                                         table prints this one
 ``final_orientation_error_rad``                 rad      last actual sample vs the goal pose
 ``commanded_final_position_error_m``            m        last knot vs the goal pose
 ``commanded_final_orientation_error_rad``       rad      last knot vs the goal pose
-``result_tool_position_error_m``                m        the action result's (its joint_states)
+``result_tool_position_error_m``                m        the action result's: the server's
+                                                         first /joint_states inside the goal
+                                                         tolerances after the driver's end
+                                                         (earlier, so it can be larger)
 ``result_tool_orientation_error_rad``           rad      the action result's
 ``actual_samples``                              samples  SYNC samples in the move
 ``trajectory_seq``                              -        the driver's trajectory number
@@ -75,11 +88,12 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, Mapping, Union
+from typing import Any, Dict, Mapping, Optional, Union
 
 import numpy as np
 
 from ..errors import ReportError
+from . import paper as paper_values
 from .analysis import LogAnalysis, MoveAnalysis
 
 __all__ = ["FORMAT", "SUMMARY_KEYS", "MOVE_KEYS", "build_summary", "write_summary", "to_json"]
@@ -102,6 +116,7 @@ SUMMARY_KEYS = (
     "largest_deviation",
     "moves",
     "plots",
+    "paper",
 )
 #: The keys of each move.
 MOVE_KEYS = (
@@ -212,8 +227,51 @@ def _largest(analysis: LogAnalysis) -> Dict[str, Any]:
     }
 
 
+def _at_home(analysis: LogAnalysis, line: MoveAnalysis) -> np.ndarray:
+    """(J,) the line move's commanded joints where its tool passes the home pose's y."""
+    y = line.commanded_tool[:, 1, 3]
+    q = line.commanded_joints
+    if y.size < 2 or not (y.min() <= analysis.home_tool_y <= y.max()):
+        return np.full(q.shape[1], math.nan)
+    ys, rows = np.unique(y, return_index=True)
+    return np.array([np.interp(analysis.home_tool_y, ys, q[rows, j]) for j in range(q.shape[1])])
+
+
+def _paper(analysis: LogAnalysis, line: Optional[MoveAnalysis]) -> Dict[str, Any]:
+    names = analysis.joint_map.joint_names
+    n = len(names)
+    q = line.commanded_joints if line is not None else np.empty((0, n))
+    home = _at_home(analysis, line) if line is not None else np.full(n, math.nan)
+    joints = {}
+    for j, name in enumerate(names):
+        rng = paper_values.JOINT_RANGES.get(name)
+        joints[name] = {
+            "paper_range": list(rng) if rng is not None else None,
+            "description_range": [analysis.position_lower[j], analysis.position_upper[j]]
+            if analysis.position_lower
+            else None,
+            "line_range": [float(q[:, j].min()), float(q[:, j].max())] if q.size else None,
+            "paper_home": paper_values.HOME_JOINTS.get(name),
+            "description_home": analysis.home_joints[j] if analysis.home_joints else None,
+            "line_at_home": home[j],
+        }
+    half = math.nan
+    if line is not None:
+        a = np.asarray(line.outcome.start_pose, dtype=float)[:3, 3]
+        b = np.asarray(line.outcome.goal_pose, dtype=float)[:3, 3]
+        half = float(np.linalg.norm(b - a)) / 2.0
+    return {
+        "source": paper_values.SOURCE,
+        "half_line_m": {"paper": paper_values.HALF_LINE, "run": half},
+        "joints": joints,
+    }
+
+
 def build_summary(
-    analysis: LogAnalysis, can_log_name: str, plots: Mapping[str, str]
+    analysis: LogAnalysis,
+    can_log_name: str,
+    plots: Mapping[str, str],
+    line: Optional[MoveAnalysis] = None,
 ) -> Dict[str, Any]:
     """The summary of ``analysis`` as JSON-ready values (keys of :data:`SUMMARY_KEYS`).
 
@@ -221,6 +279,7 @@ def build_summary(
         analysis: the analysed log.
         can_log_name: the log's file name, as written into the summary.
         plots: plot name -> PNG file name.
+        line: the line move (the paper's comparison: its joint ranges and home crossing).
     """
     received = sum(analysis.received_by_kind.values())
     summary = {
@@ -253,6 +312,7 @@ def build_summary(
         "largest_deviation": _largest(analysis),
         "moves": {m.name: _move(m) for m in analysis.moves},
         "plots": dict(plots),
+        "paper": _paper(analysis, line),
     }
     return to_json(summary)
 
