@@ -14,7 +14,7 @@ from epos2_driver.protocol.commissioning import (
     commissioning_problems,
     parse_overrides,
 )
-from epos2_driver.protocol.epos2_facts import find_entry
+from epos2_driver.protocol.epos2_facts import find_entry, power_on_value
 from epos2_driver.protocol.hermite import speed_peaks
 from epos2_driver.protocol.ipm import IPM_MIN_FIRMWARE
 from epos2_driver.trajectory_check import validate_trajectory
@@ -25,7 +25,7 @@ def factory_drive(**changes):
 
     def read(address):
         entry = find_entry(address.index, address.subindex)
-        return entry.power_on_value(1)
+        return power_on_value(entry, 1)
 
     return replace(DriveCommissioning.read(read), **changes)
 

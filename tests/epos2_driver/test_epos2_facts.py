@@ -1,19 +1,21 @@
-"""The EPOS2 facts table in code (protocol/epos2_facts.py) against the facts document, row by row.
+"""The EPOS2's object dictionary file: generated from the facts table, and what it refuses.
 
-The document is ``epos2-object-facts.md`` of the shared research notes
-(``../shared/docs`` next to the checkout); the repository keeps a copy in
-``docs/reference`` so that the check also runs in a clean clone. When the shared document is
-there, the copy must be identical to it.
+The facts table is ``epos2-object-facts.md`` of the shared research notes (``../shared/docs``
+next to the checkout); the repository keeps a copy in ``docs/reference`` so that everything
+here also runs in a clean clone. ``scripts/generate_epos2_dcf.py`` turns the copy into
+``protocol/epos2_24_2.dcf``; the driver and the simulated drives read that file through
+``canopen.import_od``.
 """
 
-import re
+import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
 from canopen import objectdictionary as cod
 
 from epos2_driver.protocol.epos2_facts import (
-    EPOS2_OBJECTS,
+    DCF_PATH,
     OBJECT_COUNT,
     SDO_ABORT_LENGTH_MISMATCH,
     SDO_ABORT_OBJECT_DOES_NOT_EXIST,
@@ -22,82 +24,52 @@ from epos2_driver.protocol.epos2_facts import (
     SDO_ABORT_VALUE_TOO_HIGH,
     SDO_ABORT_VALUE_TOO_LOW,
     SDO_ABORT_WRITE_ONLY,
-    NodeRelative,
     abort_code_for_read,
     abort_code_for_write,
     check_write,
-    decode_value,
+    entries,
     find_entry,
+    load_dcf,
+    power_on_value,
 )
 
 REPO = Path(__file__).resolve().parents[2]
 COPY = REPO / "docs" / "reference" / "epos2-object-facts.md"
 SHARED = REPO.parent / "shared" / "docs" / "epos2-object-facts.md"
-
-TYPES = {
-    "UNSIGNED8": cod.UNSIGNED8,
-    "UNSIGNED16": cod.UNSIGNED16,
-    "UNSIGNED32": cod.UNSIGNED32,
-    "UNSIGNED64": cod.UNSIGNED64,
-    "INTEGER8": cod.INTEGER8,
-    "INTEGER16": cod.INTEGER16,
-    "INTEGER32": cod.INTEGER32,
-    "VISIBLE_STRING": cod.VISIBLE_STRING,
-    "DOMAIN (object type DOMAIN)": cod.DOMAIN,
-}
-ROW = re.compile(r"^\| (\*\*)?0x[0-9A-F]{4}")
+GENERATOR = REPO / "scripts" / "generate_epos2_dcf.py"
+KINDS = {"VAR": cod.ODVariable, "ARRAY": cod.ODArray, "RECORD": cod.ODRecord}
 
 
-def _cells(line):
-    return [c.strip() for c in line.strip().strip("|").split("|")]
+def _load_generator():
+    spec = importlib.util.spec_from_file_location("generate_epos2_dcf", GENERATOR)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
 
 
-def parse_facts(text):
-    """The document's tables a-c: objects with their rows (strings as written)."""
-    objects, current = [], None
-    for line in text.splitlines():
-        if not ROW.match(line):
-            continue
-        c = _cells(line)
-        assert len(c) == 10, line
-        if c[0].startswith("**"):
-            m = re.search(r"SubNumber=(\d+); sub-indexes present: ([0-9A-F, ]+)", c[9])
-            assert m, line
-            current = dict(
-                index=int(c[0].strip("*"), 16),
-                name=c[1].strip("*"),
-                kind=c[2],
-                subnumber=int(m.group(1)),
-                present=[int(s, 16) for s in m.group(2).split(",") if s.strip()],
-                rows=[],
-            )
-            objects.append(current)
-            continue
-        index, sub = (int(v, 16) for v in c[0].split(":"))
-        row = dict(zip(("sub", "name", "type", "access", "pdo", "default", "low", "high"), c))
-        row.update(sub=sub, commissioned=c[8])
-        if current is not None and current["index"] == index:
-            current["rows"].append(row)
-        else:
-            current = None
-            objects.append(dict(index=index, name=c[1], kind="VAR", rows=[row]))
-    return objects
-
-
-def _value(text, data_type):
-    if text == "":
-        return None
-    if text.startswith("$NODEID+"):
-        return NodeRelative(int(text[len("$NODEID+") :], 0))
-    if data_type == cod.VISIBLE_STRING:
-        return text
-    return int(text, 0)
+generator = _load_generator()
 
 
 @pytest.fixture(scope="module")
 def document():
     assert COPY.is_file(), COPY
-    return parse_facts(COPY.read_text(encoding="utf-8"))
+    return generator.parse_objects(COPY.read_text(encoding="utf-8"))
+
+
+def _cell(text, data_type, node_id):
+    """A table cell as the drive holds it (signed types signed, $NODEID resolved)."""
+    if text == "":
+        return None
+    if text.startswith("$NODEID+"):
+        return int(text[len("$NODEID+") :], 0) + node_id
+    if data_type == cod.VISIBLE_STRING:
+        return text
+    value = int(text, 0)
+    bits = generator.SIGNED_BITS.get(data_type)
+    if bits and value >= 1 << (bits - 1):
+        value -= 1 << bits
+    return value
 
 
 def test_the_copy_is_the_shared_document():
@@ -108,31 +80,59 @@ def test_the_copy_is_the_shared_document():
     )
 
 
-def test_every_object_and_row_of_the_document_is_in_the_table(document):
-    assert len(document) == OBJECT_COUNT == len(EPOS2_OBJECTS) == 149
-    for doc, obj in zip(document, EPOS2_OBJECTS):
-        where = f"0x{doc['index']:04X}"
-        assert (obj.index, obj.name, obj.kind) == (doc["index"], doc["name"], doc["kind"]), where
-        if doc["kind"] != "VAR":
-            assert [r["sub"] for r in doc["rows"]] == doc["present"], where
-            assert len(doc["present"]) == doc["subnumber"], where
-        assert len(obj.entries) == len(doc["rows"]), where
-        for row, e in zip(doc["rows"], obj.entries):
-            here = f"0x{doc['index']:04X}:{row['sub']:02X}"
-            data_type = TYPES[row["type"]]
-            assert (e.index, e.subindex, e.name) == (doc["index"], row["sub"], row["name"]), here
-            assert e.data_type == data_type, here
-            assert e.access == row["access"], here
-            assert e.pdo_mappable == (row["pdo"] == "yes"), here
-            for field in ("default", "low", "high", "commissioned"):
-                assert getattr(e, field) == _value(row[field], data_type), f"{here} {field}"
+def test_regenerating_the_dcf_gives_the_checked_in_file(tmp_path):
+    out = tmp_path / "regenerated.dcf"
+    assert generator.main(["--output", str(out)]) == 0
+    assert out.read_bytes() == DCF_PATH.read_bytes(), (
+        "protocol/epos2_24_2.dcf is not what scripts/generate_epos2_dcf.py gives: regenerate it"
+    )
+    assert generator.main(["--check"]) == 0
+
+
+def test_a_changed_table_gives_another_file(tmp_path):
+    text = COPY.read_text(encoding="utf-8").replace(
+        "| 0x6065:00 | Max Following Error | UNSIGNED32 | rww | yes | 2000 |",
+        "| 0x6065:00 | Max Following Error | UNSIGNED32 | rww | yes | 2001 |",
+    )
+    assert text != COPY.read_text(encoding="utf-8")
+    facts = tmp_path / "facts.md"
+    facts.write_text(text, encoding="utf-8")
+    assert generator.main(["--check", "--facts", str(facts)]) == 1
+    facts.write_text(
+        text.replace("| UNSIGNED32 | rww | yes | 2001 |", "| UNSIGNED31 | rww | yes | 2001 |"),
+        encoding="utf-8",
+    )
+    assert generator.main(["--check", "--facts", str(facts)]) == 2
+
+
+@pytest.mark.parametrize("node_id", [1, 7])
+def test_every_object_and_row_of_the_document_is_in_the_dcf(document, node_id):
+    od = load_dcf(node_id)
+    assert len(document) == OBJECT_COUNT == len(list(od.keys())) == 149
+    for doc in document:
+        where = f"0x{doc.index:04X}"
+        obj = od[doc.index]
+        assert isinstance(obj, KINDS[doc.kind]) and obj.name == doc.name, where
+        members = [obj] if doc.kind == "VAR" else list(obj.subindices.values())
+        assert [v.subindex for v in members] == [e.subindex for e in doc.entries], where
+        for e, var in zip(doc.entries, members):
+            here = f"0x{doc.index:04X}:{e.subindex:02X}"
+            assert (var.name, var.data_type, var.access_type) == (e.name, e.data_type, e.access), (
+                here
+            )
+            assert var.pdo_mappable == (e.pdo == "yes"), here
+            assert var.min == _cell(e.low, e.data_type, node_id), f"{here} low"
+            assert var.max == _cell(e.high, e.data_type, node_id), f"{here} high"
+            default = _cell(e.default, e.data_type, node_id)
+            if default is None:  # no factory default: the value of Maxon's drive
+                default = _cell(e.commissioned, e.data_type, node_id)
+            assert var.default == default, f"{here} default"
 
 
 def test_the_documents_summary_counts():
     text = COPY.read_text(encoding="utf-8")
     assert "149 objects" in text
-    counts = [len(o.entries) for o in EPOS2_OBJECTS]
-    assert sum(counts) == 395
+    assert sum(1 for _ in entries()) == 395
 
 
 @pytest.mark.parametrize(
@@ -188,9 +188,16 @@ def test_the_masters_write_guard():
     assert check_write(0x20C1, 0, cod.UNSIGNED64) is None
 
 
-def test_signed_values_decode_signed():
-    e = find_entry(0x60C2, 2)
-    assert e.default == 0xFD and decode_value(e.default, e.data_type) == -3
-    assert find_entry(0x60C0).limits() == (-1, -1)
-    assert find_entry(0x607D, 1).power_on_value(1) == -(2**31)
-    assert find_entry(0x1200, 1).power_on_value(3) == 0x603
+def test_signed_values_decode_signed_and_node_relative_ones_per_node():
+    assert find_entry(0x60C2, 2).default == -3  # INTEGER8 0xFD in the table
+    assert (find_entry(0x60C0).min, find_entry(0x60C0).max) == (-1, -1)  # INTEGER16 0xFFFF
+    assert power_on_value(find_entry(0x607D, 1), 1) == -(2**31)
+    assert power_on_value(find_entry(0x1200, 1), 3) == 0x603  # $NODEID+0x600
+    assert load_dcf(3)[0x1200][1].default == 0x603
+
+
+def test_no_invented_sub_indexes():
+    """canopen makes up array members on access; the look-up must not."""
+    assert find_entry(0x1011, 2) is None and find_entry(0x1011, 4) is not None
+    assert find_entry(0x6041, 1) is None
+    assert find_entry(0x1404) is None

@@ -7,7 +7,7 @@ import pytest
 from canopen import objectdictionary as cod
 
 from epos2_driver.errors import ConfigError
-from epos2_driver.protocol.epos2_facts import check_write, find_entry
+from epos2_driver.protocol.epos2_facts import check_write, find_entry, power_on_value
 from epos2_driver.protocol.homing import (
     EPOS2_HOMING_METHODS,
     HOMING_ATTAINED,
@@ -104,7 +104,7 @@ def test_the_set_up_writes_are_the_objects_of_the_facts_table_with_their_types()
     assert writes[0].expedited_request().hex(" ") == "2f 98 60 00 fc 00 00 00"
     assert [w.value for w in controlword_writes(HOMING_STOP, HOMING_START)] == [0x000F, 0x001F]
     # the factory power-on value of 0x6098 is one of the drive's methods
-    assert find_entry(0x6098).power_on_value(1) in EPOS2_HOMING_METHODS
+    assert power_on_value(find_entry(0x6098), 1) in EPOS2_HOMING_METHODS
 
 
 def test_a_set_up_that_does_not_fit_the_objects_is_refused():

@@ -4,7 +4,7 @@ import canopen
 import pytest
 from canopen import objectdictionary as cod
 
-from epos2_driver.protocol.epos2_facts import EPOS2_OBJECTS, entries
+from epos2_driver.protocol.epos2_facts import entries, load_dcf
 from epos2_driver.protocol.ipm import PARAMETER_OBJECTS, IpmParameters
 from epos2_driver.protocol.od import (
     CONTROLWORD,
@@ -30,24 +30,20 @@ def _var(od, index, sub=0):
     return obj if isinstance(obj, cod.ODVariable) else obj.subindices[sub]
 
 
-def test_the_dictionary_is_the_table_and_nothing_else():
-    od = build_epos2_od(1)
-    assert sorted(od.indices) == sorted(o.index for o in EPOS2_OBJECTS)
-    for obj in EPOS2_OBJECTS:
-        built = od[obj.index]
-        if obj.kind == "VAR":
-            assert isinstance(built, cod.ODVariable)
-        else:
-            assert isinstance(built, cod.ODArray if obj.kind == "ARRAY" else cod.ODRecord)
-            assert sorted(built.subindices) == [e.subindex for e in obj.entries]
+def test_the_dictionary_is_the_dcf_and_nothing_else():
+    od, dcf = build_epos2_od(1), load_dcf(1)
+    assert sorted(od.indices) == sorted(dcf.indices)
     for e in entries():
-        var = _var(od, e.index, e.subindex)
-        assert (var.data_type, var.access_type, var.pdo_mappable) == (
-            e.data_type,
-            e.access,
-            e.pdo_mappable,
+        var, ref = _var(od, e.index, e.subindex), _var(dcf, e.index, e.subindex)
+        got = (var.data_type, var.access_type, var.pdo_mappable, var.min, var.max, var.default)
+        assert got == (
+            ref.data_type,
+            ref.access_type,
+            ref.pdo_mappable,
+            ref.min,
+            ref.max,
+            ref.default,
         ), str(e)
-        assert (var.min, var.max) == e.limits(), str(e)
 
 
 @pytest.mark.parametrize("index", [0x1404, 0x1804, 0x1A04, 0x1604, 0x1029, 0x6063, 0x60C1])

@@ -7,8 +7,8 @@ Base: :mod:`.errors`, the exception hierarchy (every error derives from :class:`
 
 Protocol, the EPOS2 as data (no I/O), :mod:`.protocol`:
 
-* :mod:`.protocol.epos2_facts` - the object dictionary of a real EPOS2 as a table (what exists)
-* :mod:`.protocol.od` - the canopen object dictionary built from it, the named objects
+* :mod:`.protocol.epos2_facts` - the object dictionary of a real EPOS2, its DCF (what exists)
+* :mod:`.protocol.od` - the dictionary of one node with a PDO layout, the named objects
 * :mod:`.protocol.pdo_layout` - the driver's PDO layout and the CiA 301 procedure setting it
 * :mod:`.protocol.bus_load` - CAN bus time and the load of a PVT stream
 * :mod:`.protocol.commands` - SDO downloads, NMT commands and states, COB-IDs as data

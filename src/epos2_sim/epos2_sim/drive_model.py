@@ -83,7 +83,7 @@ from epos2_driver.protocol.emcy_codes import (
     EmcyCode,
     ErrorRegisterBit,
 )
-from epos2_driver.protocol.epos2_facts import find_entry
+from epos2_driver.protocol.epos2_facts import find_entry, power_on_value
 from epos2_driver.protocol.hermite import (
     HermiteSegment,
     counts_per_ms_to_rpm,
@@ -167,7 +167,7 @@ def _factory(address: ObjectAddress) -> int:
     """The EPOS2's factory power-on value of ``address`` (0 when the table has none)."""
     entry = find_entry(address.index, address.subindex)
     assert entry is not None, address
-    value = entry.power_on_value(0)
+    value = power_on_value(entry)
     return value if isinstance(value, int) else 0
 
 

@@ -4,10 +4,12 @@ Each module is one concept of the drive's protocol; nothing here sends a frame:
 
 * :mod:`.commands` - SDO downloads (:class:`SdoWrite`) and NMT commands / states as plain
   requests, the COB-IDs of the predefined connection set
-* :mod:`.epos2_facts` - the object dictionary of a real EPOS2 as a table (every object and
-  sub-index, type, access, PDO mapping, factory default, range; the one place that says what
-  exists), the master's write guard and the SDO abort codes a drive answers with
-* :mod:`.od` - the canopen object dictionary built from that table (:func:`build_epos2_od`)
+* :mod:`.epos2_facts` - the object dictionary of a real EPOS2: the checked-in DCF
+  ``epos2_24_2.dcf`` (generated from the facts table by ``scripts/generate_epos2_dcf.py``;
+  every object and sub-index, type, access, PDO mapping, factory default, range; the one
+  place that says what exists) read with ``canopen.import_od``, the master's write guard and
+  the SDO abort codes a drive answers with
+* :mod:`.od` - the dictionary of one node with a PDO layout as defaults (:func:`build_epos2_od`)
   and the named object addresses (:class:`ObjectAddress` constants), PDO parameter
   sub-indices and transmission types
 * :mod:`.pdo_layout` - the driver's PDO layout (:data:`DRIVER_PDO_LAYOUT`: the status TPDO on

@@ -342,7 +342,7 @@ class CommissioningOverride:
     def data_type(self) -> int:
         """The object's data type code."""
         entry = find_entry(self.address.index, self.address.subindex)
-        assert entry is not None
+        assert entry is not None and entry.data_type is not None
         return entry.data_type
 
     def applies_to(self, node_id: int) -> bool:
@@ -403,11 +403,11 @@ def parse_overrides(text: str, node_ids: Sequence[int] = ()) -> Tuple[Commission
                 f"and ramps may: {allowed}",
             )
         entry = find_entry(address.index, address.subindex)
-        assert entry is not None
+        assert entry is not None and entry.data_type is not None
         value = int(m["value"], 0)
         size = type_size(entry.data_type)
         assert size is not None
-        low, high = entry.limits()
+        low, high = entry.min, entry.max
         type_low, type_high = _type_range(entry.data_type, size)
         lo = type_low if low is None else max(low, type_low)
         hi = type_high if high is None else min(high, type_high)

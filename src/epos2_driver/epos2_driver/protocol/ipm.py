@@ -37,7 +37,7 @@ from canopen import objectdictionary as cod
 
 from .cia402 import Controlword, fault_reset_sequence
 from .commands import SdoWrite
-from .epos2_facts import find_entry
+from .epos2_facts import find_entry, power_on_value
 from .od import (
     CONTROLWORD,
     FIFO_CAPACITY,
@@ -85,7 +85,7 @@ _U8, _U16, _I8 = cod.UNSIGNED8, cod.UNSIGNED16, cod.INTEGER8
 def _drive_default(address: ObjectAddress) -> int:
     entry = find_entry(address.index, address.subindex)
     assert entry is not None
-    value = entry.power_on_value(0)
+    value = power_on_value(entry)
     assert isinstance(value, int)
     return value
 

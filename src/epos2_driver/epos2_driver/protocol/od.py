@@ -1,7 +1,6 @@
-"""The EPOS2 object dictionary, built from the table of a real drive, and the named objects.
+"""One EPOS2's object dictionary, read from the DCF of a real drive, and the named objects.
 
-:func:`build_epos2_od` builds it in code as a
-:class:`canopen.objectdictionary.ObjectDictionary` from :data:`.epos2_facts.EPOS2_OBJECTS`:
+:func:`build_epos2_od` reads the DCF (:func:`.epos2_facts.load_dcf`, ``canopen.import_od``):
 every object and sub-index a real EPOS2 24/2 has, and nothing else, with the drive's data
 types, access, PDO mapping flags and ranges. The same dictionary serves the driver side
 (``canopen.RemoteNode``: SDO/PDO type information; an object the drive does not have is not
@@ -26,9 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, Protocol, Sequence, Tuple, Union
 
-from canopen.objectdictionary import ObjectDictionary, ODArray, ODRecord, ODVariable
+from canopen.objectdictionary import ObjectDictionary, ODVariable
 
-from .epos2_facts import EPOS2_OBJECTS, FactEntry, NodeRelative
+from .epos2_facts import load_dcf
 
 __all__ = [
     "ObjectAddress",
@@ -304,18 +303,6 @@ TRANS_TYPE_EVENT_DRIVEN = (254, 255)
 TRANS_TYPE_EVENT = 255
 
 
-def _variable(entry: FactEntry, node_id: int) -> ODVariable:
-    var = ODVariable(entry.name, entry.index, entry.subindex)
-    var.data_type = entry.data_type
-    var.access_type = entry.access
-    _set_default(var, entry.power_on_value(node_id))
-    var.pdo_mappable = entry.pdo_mappable
-    var.min, var.max = entry.limits()
-    if isinstance(entry.default, NodeRelative):
-        var.relative = True
-    return var
-
-
 def _pdo_default_values(
     defaults: PdoDefaults, node_id: int
 ) -> Dict[Tuple[int, int], Union[int, str, None]]:
@@ -339,8 +326,8 @@ def _pdo_default_values(
 def build_epos2_od(node_id: int, pdo_defaults: Sequence[PdoDefaults] = ()) -> ObjectDictionary:
     """Build the object dictionary of an EPOS2 with node id ``node_id``.
 
-    Every object of :data:`.epos2_facts.EPOS2_OBJECTS` (plain variables, arrays and records
-    with exactly the sub-indexes the drive has), with the factory power-on values as
+    Every object of the EPOS2's DCF (plain variables, arrays and records with exactly the
+    sub-indexes the drive has), with the factory power-on values as
     defaults; ``$NODEID`` values (COB-IDs, the node id) are resolved for ``node_id``.
 
     Args:
@@ -362,22 +349,10 @@ def build_epos2_od(node_id: int, pdo_defaults: Sequence[PdoDefaults] = ()) -> Ob
         if not 1 <= mapping.number <= PDO_COUNT:
             raise ValueError(f"the EPOS2 has PDOs 1..{PDO_COUNT}, not {mapping.number}")
         overrides.update(_pdo_default_values(mapping, node_id))
-    od = ObjectDictionary()
-    od.node_id = node_id
-    for obj in EPOS2_OBJECTS:
-        if obj.kind == "VAR":
-            var = _variable(obj.entries[0], node_id)
+    od = load_dcf(node_id)
+    for obj in od.values():
+        for var in [obj] if isinstance(obj, ODVariable) else obj.subindices.values():
             _apply_override(var, overrides)
-            od.add_object(var)
-            continue
-        container: Union[ODRecord, ODArray] = (
-            ODArray(obj.name, obj.index) if obj.kind == "ARRAY" else ODRecord(obj.name, obj.index)
-        )
-        for entry in obj.entries:
-            var = _variable(entry, node_id)
-            _apply_override(var, overrides)
-            container.add_member(var)
-        od.add_object(container)
     return od
 
 
