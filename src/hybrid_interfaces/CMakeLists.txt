@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ComputeFK.srv"
   "srv/PlanLinear.srv"
   "srv/InjectEmcy.srv"
+  "srv/InjectStop.srv"
   "action/MoveLinear.action"
   "action/MoveJoints.action"
   DEPENDENCIES

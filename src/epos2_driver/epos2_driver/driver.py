@@ -69,6 +69,7 @@ from .errors import (
     CommissioningMismatch,
     ConfigError,
     DriveFault,
+    DriveLeftOperation,
     DriveLost,
     DriverStateError,
     DrivesNotResponding,
@@ -86,6 +87,7 @@ from .master import (
     HOMING_START_GRACE,
     STREAM_IPM_PARAMETERS,
     BusProducers,
+    DriveStatus,
     Epos2Axis,
     IpmStreamer,
     SplicePoint,
@@ -181,6 +183,11 @@ class _Retry:
 
 _RETRY = _Retry()
 _Outcome = Union[PlannedTrajectory, None, _Retry]
+
+
+#: How long (s) a drive may show Fault in its status TPDO before its EMCY is read; after it, a
+#: Fault with no EMCY (a lost frame) is a fault of its own.
+FAULT_EMCY_GRACE = 0.05
 
 
 class DriverState(enum.StrEnum):
@@ -533,6 +540,11 @@ class Epos2Driver:
         self._homing_active = False
         self._homing_stop = threading.Event()
         self._homing_results: Dict[int, Tuple[bool, str]] = {}
+        # CiA 402 state supervision from the status TPDO (``_check_health``): reports received
+        # after these times are checked; ``None``: not now (the driver itself changes states).
+        self._watch_fault_since: Optional[float] = None  # Fault state: from configure on
+        self._watch_enabled_since: Optional[float] = None  # Operation enabled: while active
+        self._fault_seen: Dict[int, float] = {}  # when a drive first showed Fault, no EMCY yet
 
     # ------------------------------------------------------------------ properties
     @property
@@ -644,11 +656,13 @@ class Epos2Driver:
         Every drive is first put in mode 7 and its 0x6061 read back, so that a drive that
         does not show mode 7 stops the activation before any power stage is switched on.
         """
+        self._watch_enabled_since = None
         for axis in self._axes:
             axis.run(mode_writes())
             axis.check_mode(MODE_INTERPOLATED_POSITION)
         for axis in self._axes:
             axis.prepare_ipm(self.config.ipm, self.config.enable_timeout)
+        self._watch_enabled_since = time.monotonic()
 
     # ------------------------------------------------------------------ life cycle
     def configure(self) -> None:
@@ -701,6 +715,7 @@ class Epos2Driver:
             self._fault_reason = ""
             self._state = DriverState.INACTIVE
             self._seen_faults = {a.node_id: 0 for a in self.config.axes}
+            self._watch_fault_since = time.monotonic()
         self._monitor_stop.clear()
         self._monitor_thread = threading.Thread(
             target=self._monitor, name="epos2-monitor", daemon=True
@@ -894,6 +909,7 @@ class Epos2Driver:
 
     def deactivate(self) -> None:
         """Stop any motion and halt the drives (they stay powered)."""
+        self._watch_enabled_since = None
         self.halt("driver deactivated")
         with self._lock:
             if self._state is DriverState.ACTIVE:
@@ -901,6 +917,7 @@ class Epos2Driver:
 
     def cleanup(self) -> None:
         """Stop supervision and release the drives (back to unconfigured)."""
+        self._watch_enabled_since = self._watch_fault_since = None
         self._stop_stream()
         self._monitor_stop.set()
         if (
@@ -1567,6 +1584,7 @@ class Epos2Driver:
             SdoError,
             StateTransitionError,
             DriveLost,
+            DriveLeftOperation,
             TransmitQueueFull,
         ) as exc:
             if not stop.is_set():
@@ -1850,6 +1868,51 @@ class Epos2Driver:
                 self._history[cfg.node_id].extend(new)
             if new:
                 raise new[0]
+            if status is not None:
+                self._watch_state(cfg, status)
+
+    def _watch_state(self, cfg: AxisConfig, status: DriveStatus) -> None:
+        """Raise when a drive's status TPDO shows a state the driver did not command.
+
+        Fault (from configure on, outside ``~/recover``) and, while active and not homing,
+        anything but Operation enabled, or "ip mode active" clear while a motion runs: a
+        drive that quick-stopped on an enable input, or whose EMCY was lost.
+        """
+        state = status.state
+        fault_since, enabled_since = self._watch_fault_since, self._watch_enabled_since
+        where = f"statusword 0x{status.statusword:04X}, no EMCY"
+        if state in (State402.FAULT, State402.FAULT_REACTION_ACTIVE):
+            if fault_since is None or status.time <= fault_since:
+                return
+            # a drive sends its EMCY as it faults: give the frame time to arrive and be read
+            first = self._fault_seen.setdefault(cfg.node_id, status.time)
+            if status.time - first >= FAULT_EMCY_GRACE:
+                raise DriveLeftOperation(cfg.node_id, f"in {state.value.lower()} ({where})")
+            return
+        self._fault_seen.pop(cfg.node_id, None)
+        if enabled_since is None or status.time <= enabled_since or self._homing_active:
+            return
+        if self._state is not DriverState.ACTIVE:
+            return
+        if state is not State402.OPERATION_ENABLED:
+            raise DriveLeftOperation(
+                cfg.node_id, f"left operation enabled: {state.value.lower()} ({where})"
+            )
+        streamer = self._streamer
+        window = None
+        if streamer is not None and self._active is not None and not self._stream_stop.is_set():
+            window = streamer.interpolation_window
+        margin = 3.0 * self.config.sync_period
+        if (
+            window is not None
+            and window[0] + margin < status.time < window[1] - margin
+            and not status.ip_active
+        ):
+            raise DriveLeftOperation(
+                cfg.node_id,
+                f"stopped interpolating while records remain (0x20C4:01 = "
+                f"0x{status.buffer_status:04X}, ip mode active clear, no EMCY)",
+            )
 
     def _watch_reference(self, cfg: AxisConfig, statusword: int, received: float) -> None:
         """Drop the reference of a drive whose status shows bit 15 clear (a reset drive)."""
@@ -1880,7 +1943,7 @@ class Epos2Driver:
                     # The stream loop itself may be the one that is late: check from here too.
                     streamer.check_keeping_up()
                 self._check_health()
-            except (DriveLost, DriveFault, FlowControlError) as exc:
+            except (DriveLost, DriveLeftOperation, DriveFault, FlowControlError) as exc:
                 streamer = self._streamer
                 self._fault(exc, *self._points_of_active(streamer.points_sent if streamer else 0))
 
@@ -1897,6 +1960,7 @@ class Epos2Driver:
                 raise DriverStateError("recover: driver is unconfigured; configure it first")
             if self._homing_active:
                 raise DriverStateError("recover refused: the axes are homing; ~/halt stops it")
+            self._watch_enabled_since = self._watch_fault_since = None
         self._stop_stream()
         self._check_answering(self._axes)
         # A drive may have rebooted (e.g. after a power loss): its heartbeats and PDO layout are
@@ -1918,6 +1982,7 @@ class Epos2Driver:
             self._fault_reason = ""
         if self._state is DriverState.ACTIVE:
             self._prepare_ipm()
+        self._watch_fault_since = time.monotonic()
         self._set_status(MotionStatus(MotionState.IDLE, "recovered"))
 
     # ------------------------------------------------------------------ homing
@@ -2201,6 +2266,7 @@ class Epos2Driver:
             The final status: HALTED for a running motion, FAULT kept, else IDLE.
         """
         previous, streamer = self.motion_status, self._streamer
+        self._watch_enabled_since = None  # the power stages go off on purpose
         self._stop_stream()
         halted_at = time.monotonic()
         failed = self._halt_all() if self._axes else []

@@ -162,6 +162,25 @@ class DriveLost(Epos2Error):
         super().__init__(why)
 
 
+class DriveLeftOperation(Epos2Error):
+    """A supervised drive left Operation enabled, or stopped interpolating, with no EMCY.
+
+    An enable input, a safety circuit or a lost EMCY frame does this; the status PDO is the
+    only sign of it.
+
+    Args:
+        node_id: CANopen node id of the drive.
+        why: what the status PDO showed; the message.
+
+    Attributes:
+        node_id: as given.
+    """
+
+    def __init__(self, node_id: int, why: str):
+        self.node_id = node_id
+        super().__init__(why)
+
+
 class PvtRangeError(Epos2Error, ValueError):
     """A PVT record field does not fit its on-wire integer type.
 

@@ -1522,6 +1522,17 @@ class IpmStreamer:
             axis.remove_fault_listener(self._wake.set)
 
     @property
+    def interpolation_window(self) -> Optional[Tuple[float, float]]:
+        """``(start, end)`` (``time.monotonic()``) of the motion once started, else ``None``.
+
+        Between the two every drive must report "ip mode active" (0x20C4:01 bit 15).
+        """
+        with self._lock:
+            if self._started is None or not len(self._times_s):
+                return None
+            return self._started, self._started + float(self._times_s[-1])
+
+    @property
     def points_sent(self) -> int:
         """Records sent to every axis so far (the end record included)."""
         with self._lock:

@@ -608,6 +608,23 @@ class Epos2Model:
         """Enter the Fault state with EMCY ``code`` (used for fault injection too)."""
         self._fault(code, register, data)
 
+    def external_stop(self, kind: str) -> None:
+        """Leave Operation enabled without an EMCY, as an enable input or a safety circuit does.
+
+        Args:
+            kind: ``"quick_stop"`` (Quick stop active: ramp with 0x6085, then Switch on
+                disabled) or ``"disable"`` (Switch on disabled at once: power stage off).
+
+        Raises:
+            ValueError: another ``kind``, or the drive is not in Operation enabled.
+        """
+        if kind not in ("quick_stop", "disable"):
+            raise ValueError(f"kind must be 'quick_stop' or 'disable', not {kind!r}")
+        if self.state is not State402.OPERATION_ENABLED:
+            raise ValueError(f"the drive is {self.state.value.lower()}, not operation enabled")
+        new = State402.QUICK_STOP_ACTIVE if kind == "quick_stop" else State402.SWITCH_ON_DISABLED
+        self._enter_state(self.state, new)
+
     def clear_error_history(self) -> None:
         """Handle a write of 0 to 0x1003:00."""
         self.error_history.clear()

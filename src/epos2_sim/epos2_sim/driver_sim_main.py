@@ -16,7 +16,10 @@ unreferenced until ``~/home``.
 Fault injection, simulator only: the service ``~/sim/inject_emcy``
 (``hybrid_interfaces/srv/InjectEmcy``) makes the simulated drive ``node_id`` raise a drive fault
 with EMCY ``code`` (:meth:`.sim_drive.SimDrive.inject_emcy`: the EMCY frame, the error history
-0x1003, the fault reaction into *Fault*), which the driver reports as a real drive's fault.
+0x1003, the fault reaction into *Fault*), which the driver reports as a real drive's fault;
+``~/sim/inject_stop`` (``hybrid_interfaces/srv/InjectStop``) makes it leave Operation enabled
+without an EMCY (``quick_stop`` or ``disable``), as an enable input would: the driver sees it
+in the status PDO alone.
 
 SIGINT and SIGTERM stop the drives as the driver does on a real bus (halt, standstill, power
 stages off, final ``~/motion_status``, lifecycle shutdown); the simulated drives are closed
@@ -36,7 +39,7 @@ from epos2_driver.errors import ConfigError
 from epos2_driver.protocol.emcy_codes import ErrorRegisterBit, describe_emcy
 from epos2_driver.units import axis_scalings
 from hybrid_description import ParameterError
-from hybrid_interfaces.srv import InjectEmcy  # type: ignore[import-untyped]
+from hybrid_interfaces.srv import InjectEmcy, InjectStop  # type: ignore[import-untyped]
 
 from .sim_bus import SIM_INTERFACE
 from .sim_group import SimulatedDrives
@@ -46,6 +49,8 @@ from .sim_main import home_positions
 NAME = "epos2_driver_sim"
 #: The fault injection service, on the driver node (simulator only).
 INJECT_EMCY_SERVICE = "~/sim/inject_emcy"
+#: The stop injection service (a state change without an EMCY), on the driver node.
+INJECT_STOP_SERVICE = "~/sim/inject_stop"
 
 
 def inject_emcy(
@@ -73,6 +78,28 @@ def inject_emcy(
         f"drive {node_id}: EMCY 0x{code:04X} ({describe_emcy(code)}), error register "
         f"0x{register:02X} raised; the drive runs its fault reaction"
     )
+
+
+def inject_stop(sims: SimulatedDrives, node_id: int, kind: str) -> Tuple[bool, str]:
+    """Make the simulated drive ``node_id`` leave Operation enabled without an EMCY.
+
+    Args:
+        sims: the simulated drives.
+        node_id: the drive.
+        kind: ``"quick_stop"`` or ``"disable"``.
+
+    Returns:
+        ``(success, message)``: what was done, or why nothing was.
+    """
+    drive = sims.drives.get(node_id)
+    if drive is None:
+        return False, f"no simulated drive {node_id} (the drives are {sorted(sims.drives)})"
+    try:
+        drive.inject_stop(kind)
+    except ValueError as exc:
+        return False, f"drive {node_id}: {exc}"
+    done = "quick stop, then switch on disabled" if kind == "quick_stop" else "disabled"
+    return True, f"drive {node_id}: {done}, no EMCY sent"
 
 
 def main(args: Optional[List[str]] = None) -> int:
@@ -138,6 +165,19 @@ def main(args: Optional[List[str]] = None) -> int:
         return response
 
     node.create_service(InjectEmcy, INJECT_EMCY_SERVICE, on_inject)
+
+    def on_inject_stop(request: Any, response: Any) -> Any:
+        response.success, response.message = inject_stop(
+            sims, int(request.node_id), str(request.kind)
+        )
+        text = f"{INJECT_STOP_SERVICE}: {response.message}"
+        if response.success:
+            node.get_logger().warning(text)
+        else:
+            node.get_logger().error(text)
+        return response
+
+    node.create_service(InjectStop, INJECT_STOP_SERVICE, on_inject_stop)
     node.get_logger().info(
         f"{len(node_ids)} simulated EPOS2 drives on virtual:{channel}, the driver on "
         f"{SIM_INTERFACE}:{channel}"

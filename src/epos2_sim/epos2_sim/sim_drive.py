@@ -624,6 +624,15 @@ class SimDrive:
             else:
                 self._send_emcy(code, register, data)
 
+    def inject_stop(self, kind: str) -> None:
+        """Leave Operation enabled without an EMCY (:meth:`.drive_model.Epos2Model.external_stop`).
+
+        Raises:
+            ValueError: an unknown ``kind``, or the drive is not enabled.
+        """
+        with self._lock:
+            self.model.external_stop(kind)
+
     def delay_frames(self, seconds: float) -> None:
         """Hold every frame this drive sends for ``seconds`` (real time); 0 = off.
 
