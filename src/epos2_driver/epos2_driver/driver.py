@@ -693,6 +693,7 @@ class Epos2Driver:
             self.config.master_node_id,
             self.config.sync_period,
             self.config.master_heartbeat_period,
+            stall_timeout=self.config.master_heartbeat_timeout / 2.0,
         )
         try:
             self._check_answering(axes)
@@ -918,6 +919,8 @@ class Epos2Driver:
     def cleanup(self) -> None:
         """Stop supervision and release the drives (back to unconfigured)."""
         self._watch_enabled_since = self._watch_fault_since = None
+        if self._producers is not None:
+            self._producers.disarm()  # a deliberate release: the heartbeat goes on until off
         self._stop_stream()
         self._monitor_stop.set()
         if (
@@ -1937,6 +1940,9 @@ class Epos2Driver:
     def _monitor(self) -> None:
         period = max(self.config.loop_period, 0.01)
         while not self._monitor_stop.wait(period):
+            producers = self._producers
+            if producers is not None:
+                producers.kick()  # SYNC and the heartbeat go on while this loop runs
             try:
                 streamer = self._streamer
                 if streamer is not None:

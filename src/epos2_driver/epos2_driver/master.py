@@ -33,6 +33,7 @@ threads may use an axis.
 
 from __future__ import annotations
 
+import logging
 import math
 import struct
 import threading
@@ -40,6 +41,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence, Tuple, Union
 
+import can
 import canopen
 import numpy as np
 from canopen import objectdictionary as cod
@@ -65,7 +67,7 @@ from .protocol.cia402 import (
     fault_reset_sequence,
     next_controlword,
 )
-from .protocol.commands import HEARTBEAT_BASE, NmtCommand, NmtState, SdoWrite
+from .protocol.commands import HEARTBEAT_BASE, SYNC_COB_ID, NmtCommand, NmtState, SdoWrite
 from .protocol.commissioning import CommissioningOverride, DriveCommissioning
 from .protocol.emcy_codes import BufferStatusBit, EmcyCode, describe_emcy
 from .protocol.epos2_facts import check_write
@@ -158,6 +160,8 @@ MIN_AHEAD_RECORDS = 6
 #: hold no more than :data:`MIN_QUEUED_RECORDS` + 1 records up to it).
 SPLICE_ABORT_MARGIN = 0.1
 
+logger = logging.getLogger(__name__)
+
 _STATUS_TPDO = struct.Struct("<HHi")
 #: RPDO3: controlword (16 bit), profile deceleration 0x6084 (32 bit).
 _SYNC_CONTROL = struct.Struct("<HI")
@@ -179,25 +183,38 @@ def consumer_heartbeat_entry(node_id: int, timeout_ms: int) -> int:
     return node_id << 16 | timeout_ms
 
 
+def _next_tick(previous: float, period: float, now: float) -> float:
+    """The next time on the grid of ``period`` after ``previous``; a new grid when late."""
+    nxt = previous + period
+    return nxt if nxt > now else now + period
+
+
 class BusProducers:
-    """What the master produces for the drives: SYNC and its own heartbeat.
+    """What the master produces for the drives: SYNC and its own heartbeat, from this process.
 
     * SYNC (COB-ID 0x080, no data) every ``sync_period``: the drives' status TPDO is
       synchronous (:data:`~.protocol.pdo_layout.TPDO_STATUS`), so every drive reports once
       per SYNC, moving or not.
     * The master's heartbeat (0x700 + ``master_node_id``, state operational) every
       ``heartbeat_period``: each drive's consumer heartbeat 0x1016 watches it, so the drives
-      stop (fault reaction) when the host dies.
+      stop (fault reaction) when the host dies or hangs.
 
-    Both run as python-can periodic sends (a thread per message on the virtual bus, the
-    kernel's broadcast manager on SocketCAN), independent of the driver's threads: a stalled
-    driver keeps them going, a dead process stops them.
+    Both come from one thread of the driver's process, kept alive by the control loop: the
+    driver's monitor loop calls :meth:`kick` every cycle, and when no kick came for
+    ``stall_timeout`` the thread sends neither SYNC nor heartbeat until kicks resume. A hung
+    control loop, or a hung or dead process, therefore stops them, and the drives' consumer
+    heartbeat stops the axes. (The kernel's broadcast manager, which python-can's
+    ``send_periodic`` uses on SocketCAN, kept both going for a process that no longer ran.)
+    A frame that finds the transmit queue full is dropped, as a periodic frame is, and
+    counted in :attr:`dropped`.
 
     Args:
         network: a connected ``canopen.Network``.
         master_node_id: the master's node id (heartbeat COB-ID 0x700 + id).
         sync_period: SYNC period, s.
         heartbeat_period: heartbeat period, s; 0 = no heartbeat.
+        stall_timeout: s without a :meth:`kick` after which both stop; 0 = no watch (for
+            tools and tests without a control loop).
     """
 
     def __init__(
@@ -206,18 +223,27 @@ class BusProducers:
         master_node_id: int,
         sync_period: float,
         heartbeat_period: float,
+        stall_timeout: float = 0.0,
     ) -> None:
         if not 1 <= master_node_id <= 127:
             raise ValueError(f"master node id must be 1..127, got {master_node_id}")
-        if not sync_period > 0 or heartbeat_period < 0:
-            raise ValueError("sync_period must be > 0 and heartbeat_period >= 0")
+        if not sync_period > 0 or heartbeat_period < 0 or stall_timeout < 0:
+            raise ValueError("sync_period must be > 0, heartbeat_period and stall_timeout >= 0")
         self.network = network
         self.master_node_id = master_node_id
         self.sync_period = sync_period
         self.heartbeat_period = heartbeat_period
-        self._heartbeat: Optional[object] = None
-        self._sync_running = False
-        self._sync_lock = threading.Lock()
+        self.stall_timeout = stall_timeout
+        #: periodic frames dropped on a full transmit queue
+        self.dropped = 0
+        #: True while the control loop is late by more than ``stall_timeout`` (nothing sent)
+        self.stalled = False
+        self._heartbeat_on = heartbeat_period > 0
+        self._lock = threading.Lock()  # serialises the sends and :meth:`send_then_sync`
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
+        self._last_kick: Optional[float] = None  # the watch is armed by the first kick
+        self._next_sync = 0.0
 
     @property
     def heartbeat_cob_id(self) -> int:
@@ -225,62 +251,101 @@ class BusProducers:
         return HEARTBEAT_BASE + self.master_node_id
 
     def start(self) -> None:
-        """Start both producers (idempotent)."""
-        with self._sync_lock:
-            if not self._sync_running:
-                self.network.sync.start(self.sync_period)
-                self._sync_running = True
-        if self._heartbeat is None and self.heartbeat_period > 0:
-            self._heartbeat = self.network.send_periodic(
-                self.heartbeat_cob_id, _MASTER_HEARTBEAT_STATE, self.heartbeat_period
-            )
+        """Start both producers (idempotent); the stall watch waits for the first :meth:`kick`."""
+        self._last_kick = None
+        if self._thread is not None and self._thread.is_alive():
+            return
+        self._stop.clear()
+        self._heartbeat_on = self.heartbeat_period > 0
+        self._thread = threading.Thread(target=self._run, name="epos2-sync", daemon=True)
+        self._thread.start()
+
+    def kick(self) -> None:
+        """The control loop is alive: call it every cycle; the first call arms the watch."""
+        self._last_kick = time.monotonic()
+
+    def disarm(self) -> None:
+        """Stop watching the control loop (before it stops on purpose, e.g. on release)."""
+        self._last_kick = None
 
     def stop_heartbeat(self) -> None:
         """Stop the heartbeat only (the drives' consumer heartbeat then expires)."""
-        task, self._heartbeat = self._heartbeat, None
-        if task is not None:
-            task.stop()  # type: ignore[attr-defined]
+        self._heartbeat_on = False
 
     def stop(self) -> None:
         """Stop both producers."""
-        self.stop_heartbeat()
-        with self._sync_lock:
-            if self._sync_running:
-                self._sync_running = False
-                try:
-                    self.network.sync.stop()
-                except Exception:  # pragma: no cover - bus already gone
-                    pass
+        self._stop.set()
+        thread, self._thread = self._thread, None
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=1.0)
 
     @property
     def running(self) -> bool:
         """True while SYNC is produced."""
-        return self._sync_running
+        return self._thread is not None and not self._stop.is_set()
 
     def send_then_sync(self, send: Callable[[], None]) -> float:
         """Call ``send`` (frames for synchronous RPDOs), then send one SYNC at once.
 
-        The periodic SYNC is paused meanwhile, so no periodic SYNC falls between the frames
-        ``send`` puts on the bus and some drives act on it while others wait for the next
-        one; it resumes after the SYNC (python-can's thread-based periodic send then sends
-        one more SYNC at once, the kernel's broadcast manager one period later; either only
-        adds a status report).
+        No periodic SYNC falls between the frames ``send`` puts on the bus (some drives would
+        act on it while others wait for the next one); the periodic SYNC resumes one period
+        after this one.
 
         Returns:
             ``time.monotonic()`` just before the SYNC was sent.
         """
-        with self._sync_lock:
-            running = self._sync_running
-            if running:
-                self.network.sync.stop()
-            try:
-                send()
-                at = time.monotonic()
-                self.network.sync.transmit()
-            finally:
-                if running:
-                    self.network.sync.start(self.sync_period)
+        with self._lock:
+            send()
+            at = time.monotonic()
+            self.network.sync.transmit()
+            self._next_sync = at + self.sync_period
         return at
+
+    def _send_periodic_frame(self, can_id: int, data: bytes) -> None:
+        bus = self.network.bus
+        if bus is None:
+            return
+        msg = can.Message(arbitration_id=can_id, data=data, is_extended_id=False)
+        dropping = getattr(bus, "send_dropping", None)  # a simulated interface counts it
+        try:
+            if dropping is not None:
+                dropping(msg)
+            else:
+                bus.send(msg)
+        except can.CanError:
+            self.dropped += 1
+
+    def _run(self) -> None:
+        now = time.monotonic()
+        self._next_sync, next_heartbeat = now, now
+        while not self._stop.is_set():
+            now = time.monotonic()
+            last = self._last_kick
+            stalled = (
+                self.stall_timeout > 0 and last is not None and now - last > self.stall_timeout
+            )
+            if stalled != self.stalled:
+                self.stalled = stalled
+                if stalled:
+                    logger.error(
+                        "control loop stalled for %.2f s: SYNC and heartbeat stopped, the "
+                        "drives' heartbeat watch stops them",
+                        now - (last or now),
+                    )
+                else:
+                    logger.warning("control loop running again: SYNC and heartbeat resumed")
+            if not stalled:
+                with self._lock:
+                    if now >= self._next_sync:
+                        self._send_periodic_frame(SYNC_COB_ID, b"")
+                        self._next_sync = _next_tick(self._next_sync, self.sync_period, now)
+                if self._heartbeat_on and now >= next_heartbeat:
+                    self._send_periodic_frame(self.heartbeat_cob_id, _MASTER_HEARTBEAT_STATE)
+                    next_heartbeat = _next_tick(next_heartbeat, self.heartbeat_period, now)
+            due = self._next_sync
+            if self._heartbeat_on:
+                due = min(due, next_heartbeat)
+            self._stop.wait(min(max(due - time.monotonic(), 0.0), self.sync_period))
 
 
 @dataclass(frozen=True)

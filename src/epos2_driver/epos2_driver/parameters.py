@@ -134,7 +134,8 @@ DRIVER_PARAMETERS: Tuple[DriverParameter, ...] = (
         0.5,
         "s. Consumer heartbeat time written to every drive (0x1016:01): a drive that hears "
         "no master heartbeat for longer stops with its fault reaction. Must exceed "
-        "master_heartbeat_period.",
+        "master_heartbeat_period. SYNC and the heartbeat stop when the driver's control "
+        "loop is late by half of it (a hung host stops the drives).",
         0.02,
         65.0,
     ),

@@ -20,9 +20,9 @@ a SocketCAN interface's:
   the wire for its length when it wins the arbitration, i.e. when the queue is empty or the
   frame's identifier is lower than the head's; the queue does not drain meanwhile. It is
   charged when this bus receives it, so its wire time is counted, if a little late;
-* periodic sends (SYNC, the master's heartbeat; ``send_periodic``) enter the same queue and
-  are dropped when it is full, as the kernel's broadcast manager drops them (it ignores the
-  error of its send); :attr:`SimSocketcanBus.stats` counts them;
+* periodic frames (SYNC, the master's heartbeat: :meth:`~SimSocketcanBus.send_dropping`, or
+  ``send_periodic``) enter the same queue and are dropped when it is full, as a periodic
+  frame is on SocketCAN; :attr:`SimSocketcanBus.stats` counts them;
 * :meth:`~SimSocketcanBus.stall` stops the draining (fault injection: a bus on which nothing
   leaves, as with no node acknowledging), :meth:`~SimSocketcanBus.resume` restarts it.
 
@@ -227,6 +227,14 @@ class SimSocketcanBus(VirtualBus):
                 is closed.
         """
         self._offer(msg, periodic=False)
+
+    def send_dropping(self, msg: can.Message) -> None:
+        """Queue a periodic frame (SYNC, heartbeat): dropped, and counted, on a full queue.
+
+        What the master's producer thread sends through
+        (:class:`epos2_driver.master.BusProducers`), as a periodic frame is dropped on SocketCAN.
+        """
+        self._offer(msg, periodic=True)
 
     def _send_periodic_internal(
         self,
