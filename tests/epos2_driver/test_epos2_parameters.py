@@ -81,7 +81,8 @@ def test_the_default_home_position_is_the_home_pose_of_the_robot_description():
 
     home = PARAMETER_DEFAULTS["home_position"]
     assert home == pytest.approx(list(load_robot().home_joints), abs=1e-12)
-    assert PARAMETER_DEFAULTS["homing_method"] == [35]  # no motion: only a declaration
+    # none: nothing declares wherever the robot stands to be home unless configured
+    assert PARAMETER_DEFAULTS["homing_method"] == [0]
     assert PARAMETER_DEFAULTS["home_on_init"] is False  # homing moves the axes: on request
     assert PARAMETER_DEFAULTS["referenced_externally"] == ""
 

@@ -45,6 +45,7 @@ def stack():
             Parameter("status_timeout", Parameter.Type.DOUBLE, 0.5),
             # the simulated drives power up unreferenced; ~/init homes them (method 35)
             Parameter("home_on_init", Parameter.Type.BOOL, True),
+            Parameter("homing_method", Parameter.Type.INTEGER_ARRAY, [35]),  # at home
         ],
     )
     config = node.build_config()

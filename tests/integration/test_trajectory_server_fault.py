@@ -60,6 +60,7 @@ def stack(tmp_path_factory):
             Parameter("status_timeout", Parameter.Type.DOUBLE, 0.5),
             # the simulated drives power up unreferenced; ~/init homes them (method 35)
             Parameter("home_on_init", Parameter.Type.BOOL, True),
+            Parameter("homing_method", Parameter.Type.INTEGER_ARRAY, [35]),  # at home
         ],
     )
     config = driver.build_config()

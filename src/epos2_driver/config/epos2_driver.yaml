@@ -34,7 +34,7 @@
     diagnostics_rate: 1.0         # Hz, /diagnostics
     can_log: ""                   # path of a candump -L log of every frame; empty = off
     autostart: false              # configure and activate at start-up (as ~/init)
-    homing_method: [35]           # 0x6098, one for all joints or one per joint: 35 = here (no motion), -4/-3 hard stop, 17/18 limit switch, 27/23 home switch, 33/34 index
+    homing_method: [0]            # 0x6098, one for all joints or one per joint; 0 = none (~/home refuses), 35 = here (no motion: only if the robot stands at home_position), -4/-3 hard stop, 17/18 limit switch, 27/23 home switch, 33/34 index
     home_position: [0.30, 0.31438193332314757, 0.30, 0.0, -0.5, 0.0, 0.0]   # m/rad per joint once homed (0x2081); the home pose of robot.yaml
     home_offset: [0.0]            # m/rad, moved from the reference found before home_position is taken (0x607C)
     homing_speed_scaling: 0.1     # switch/hard stop search speed, fraction of each joint's velocity limit (index search: a tenth)

@@ -2077,6 +2077,7 @@ class Epos2Driver:
     ) -> HomingReport:
         skipped: List[Tuple[str, str]] = []
         selected: List[Tuple[int, AxisConfig, Epos2Axis, JointHoming, HomingSetup]] = []
+        missing: List[str] = []
         for i, (cfg, axis) in enumerate(zip(self.config.axes, self._axes)):
             if cfg.joint not in wanted:
                 continue
@@ -2089,10 +2090,15 @@ class Epos2Driver:
                 skipped.append((cfg.joint, "already referenced"))
                 continue
             if cfg.homing is None or cfg.homing_setup is None:
-                raise ConfigError(
-                    "homing_method", f"home: no homing set-up for {cfg.joint} (homing_method)"
-                )
+                missing.append(cfg.joint)
+                continue
             selected.append((i, cfg, axis, cfg.homing, cfg.homing_setup))
+        if missing:  # before any axis moves
+            raise ConfigError(
+                "homing_method",
+                f"homing refused: no homing_method for {', '.join(missing)} (0, the default); "
+                "set one per joint (35 = here, only if the robot stands at home_position)",
+            )
         outcomes: Dict[int, HomingOutcome] = {}
 
         def failed(i: int, cfg: AxisConfig, exc: Epos2Error, elapsed: float = 0.0) -> None:

@@ -167,10 +167,12 @@ DRIVER_PARAMETERS: Tuple[DriverParameter, ...] = (
     ),
     _param(
         "homing_method",
-        [35],
+        [0],
         "EPOS2 homing method (0x6098), one for every joint or one per joint (joint_names "
-        "order): 35 takes the home position where the axis stands (no motion: the robot "
-        "must be at home_position), -4/-3 run into the negative/positive hard stop (motor "
+        "order); 0, the default, is none: ~/home (and home_on_init) refuses such a joint, so "
+        "nothing declares wherever an axis stands to be home unless configured. 35 takes the "
+        "home position where the axis stands (no motion: only when the robot is known to be "
+        "at home_position), -4/-3 run into the negative/positive hard stop (motor "
         "current above 0x2080), 17/18 to the negative/positive limit switch, 27/23 to the "
         "home switch with negative/positive speed, 33/34 to the index pulse; 1, 2, 11, 7, "
         "-2, -1 add the index pulse after the switch or stop. Directions are the motor's "

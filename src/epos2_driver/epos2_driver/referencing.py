@@ -153,6 +153,11 @@ def _per_joint(key: str, values: Sequence, names: Sequence[str]) -> List:
     return values
 
 
+#: ``homing_method`` value of a joint with no homing configured (the default: nothing declares
+#: on its own that wherever an axis stands is home).
+NOT_CONFIGURED = 0
+
+
 def joint_homings(
     names: Sequence[str],
     methods: Sequence[int],
@@ -160,12 +165,13 @@ def joint_homings(
     home_offsets: Sequence[float],
     speed_scaling: float,
     acceleration_scaling: float,
-) -> Tuple[JointHoming, ...]:
-    """Every joint's :class:`JointHoming` from the node's parameters.
+) -> Tuple[Optional[JointHoming], ...]:
+    """Every joint's :class:`JointHoming` from the node's parameters (``None``: not configured).
 
     Args:
         names: the joints, in order.
-        methods: ``homing_method``: one for all joints or one per joint.
+        methods: ``homing_method``: one for all joints or one per joint; 0 for a joint that
+            has none (``~/home`` refuses it, naming the joint).
         home_positions: ``home_position`` (m, rad): one for all or one per joint.
         home_offsets: ``home_offset`` (m, rad): one for all or one per joint.
         speed_scaling: ``homing_speed_scaling``.
@@ -178,8 +184,11 @@ def joint_homings(
     m = _per_joint("homing_method", methods, names)
     p = _per_joint("home_position", home_positions, names)
     o = _per_joint("home_offset", home_offsets, names)
-    out = []
+    out: List[Optional[JointHoming]] = []
     for name, method, position, offset in zip(names, m, p, o):
+        if int(method) == NOT_CONFIGURED:
+            out.append(None)
+            continue
         homing_method(method, name)
         out.append(
             JointHoming(

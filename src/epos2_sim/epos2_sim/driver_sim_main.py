@@ -116,7 +116,8 @@ def main(args: Optional[List[str]] = None) -> int:
     node = build_node(
         NAME,
         lambda: Epos2DriverNode(
-            parameter_defaults={"home_position": home_positions()},
+            # the simulated drives power up at the home pose: homing "here" (35) is right
+            parameter_defaults={"home_position": home_positions(), "homing_method": [35]},
             parameter_overrides=[
                 Parameter("can_interface", Parameter.Type.STRING, SIM_INTERFACE),
                 # the simulated axes are referenced as part of ~/init and autostart

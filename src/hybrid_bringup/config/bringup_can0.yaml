@@ -11,6 +11,9 @@ nodes:
     parameters:
       autostart: false
       home_on_init: false      # true: ~/init also runs the homing_method on unreferenced axes
+      # homing_method: one per joint (0x6098); unset (0) ~/home refuses. Never 35 ("here")
+      # unless the robot is known to stand at home_position.
+      # homing_method: [-4, -4, -4, 27, 27, 27, 27]
   ik_server: {}
   trajectory_server: {}
 record:

@@ -13,6 +13,7 @@ nodes:
       heartbeat_timeout: 1.0
       status_timeout: 0.5
       master_heartbeat_timeout: 1.0   # the simulated drives' watch of the master's heartbeat
+      homing_method: [35]      # the simulated drives power up at home_position: home "here"
   ik_server: {}
   trajectory_server:
     parameters:
