@@ -69,6 +69,7 @@ from .errors import (
     CommissioningMismatch,
     ConfigError,
     DriveFault,
+    DriveLeftOperation,
     DriveLost,
     DriverStateError,
     DrivesNotResponding,
@@ -86,6 +87,7 @@ from .master import (
     HOMING_START_GRACE,
     STREAM_IPM_PARAMETERS,
     BusProducers,
+    DriveStatus,
     Epos2Axis,
     IpmStreamer,
     SplicePoint,
@@ -181,6 +183,11 @@ class _Retry:
 
 _RETRY = _Retry()
 _Outcome = Union[PlannedTrajectory, None, _Retry]
+
+
+#: How long (s) a drive may show Fault in its status TPDO before its EMCY is read; after it, a
+#: Fault with no EMCY (a lost frame) is a fault of its own.
+FAULT_EMCY_GRACE = 0.05
 
 
 class DriverState(enum.StrEnum):
@@ -533,6 +540,11 @@ class Epos2Driver:
         self._homing_active = False
         self._homing_stop = threading.Event()
         self._homing_results: Dict[int, Tuple[bool, str]] = {}
+        # CiA 402 state supervision from the status TPDO (``_check_health``): reports received
+        # after these times are checked; ``None``: not now (the driver itself changes states).
+        self._watch_fault_since: Optional[float] = None  # Fault state: from configure on
+        self._watch_enabled_since: Optional[float] = None  # Operation enabled: while active
+        self._fault_seen: Dict[int, float] = {}  # when a drive first showed Fault, no EMCY yet
 
     # ------------------------------------------------------------------ properties
     @property
@@ -647,11 +659,13 @@ class Epos2Driver:
         Every drive is first put in mode 7 and its 0x6061 read back, so that a drive that
         does not show mode 7 stops the activation before any power stage is switched on.
         """
+        self._watch_enabled_since = None
         for axis in self._axes:
             axis.run(mode_writes())
             axis.check_mode(MODE_INTERPOLATED_POSITION)
         for axis in self._axes:
             axis.prepare_ipm(self.config.ipm, self.config.enable_timeout)
+        self._watch_enabled_since = time.monotonic()
 
     # ------------------------------------------------------------------ life cycle
     def configure(self) -> None:
@@ -682,6 +696,7 @@ class Epos2Driver:
             self.config.master_node_id,
             self.config.sync_period,
             self.config.master_heartbeat_period,
+            stall_timeout=self.config.master_heartbeat_timeout / 2.0,
         )
         try:
             self._check_answering(axes)
@@ -704,6 +719,7 @@ class Epos2Driver:
             self._fault_reason = ""
             self._state = DriverState.INACTIVE
             self._seen_faults = {a.node_id: 0 for a in self.config.axes}
+            self._watch_fault_since = time.monotonic()
         self._monitor_stop.clear()
         self._monitor_thread = threading.Thread(
             target=self._monitor, name="epos2-monitor", daemon=True
@@ -899,6 +915,7 @@ class Epos2Driver:
 
     def deactivate(self) -> None:
         """Stop any motion and halt the drives (they stay powered)."""
+        self._watch_enabled_since = None
         self.halt("driver deactivated")
         with self._lock:
             if self._state is DriverState.ACTIVE:
@@ -906,6 +923,9 @@ class Epos2Driver:
 
     def cleanup(self) -> None:
         """Stop supervision and release the drives (back to unconfigured)."""
+        self._watch_enabled_since = self._watch_fault_since = None
+        if self._producers is not None:
+            self._producers.disarm()  # a deliberate release: the heartbeat goes on until off
         self._stop_stream()
         self._monitor_stop.set()
         if (
@@ -1581,6 +1601,7 @@ class Epos2Driver:
             SdoError,
             StateTransitionError,
             DriveLost,
+            DriveLeftOperation,
             TransmitQueueFull,
         ) as exc:
             if not stop.is_set():
@@ -1865,6 +1886,51 @@ class Epos2Driver:
                 self._history[cfg.node_id].extend(new)
             if new:
                 raise new[0]
+            if status is not None:
+                self._watch_state(cfg, status)
+
+    def _watch_state(self, cfg: AxisConfig, status: DriveStatus) -> None:
+        """Raise when a drive's status TPDO shows a state the driver did not command.
+
+        Fault (from configure on, outside ``~/recover``) and, while active and not homing,
+        anything but Operation enabled, or "ip mode active" clear while a motion runs: a
+        drive that quick-stopped on an enable input, or whose EMCY was lost.
+        """
+        state = status.state
+        fault_since, enabled_since = self._watch_fault_since, self._watch_enabled_since
+        where = f"statusword 0x{status.statusword:04X}, no EMCY"
+        if state in (State402.FAULT, State402.FAULT_REACTION_ACTIVE):
+            if fault_since is None or status.time <= fault_since:
+                return
+            # a drive sends its EMCY as it faults: give the frame time to arrive and be read
+            first = self._fault_seen.setdefault(cfg.node_id, status.time)
+            if status.time - first >= FAULT_EMCY_GRACE:
+                raise DriveLeftOperation(cfg.node_id, f"in {state.value.lower()} ({where})")
+            return
+        self._fault_seen.pop(cfg.node_id, None)
+        if enabled_since is None or status.time <= enabled_since or self._homing_active:
+            return
+        if self._state is not DriverState.ACTIVE:
+            return
+        if state is not State402.OPERATION_ENABLED:
+            raise DriveLeftOperation(
+                cfg.node_id, f"left operation enabled: {state.value.lower()} ({where})"
+            )
+        streamer = self._streamer
+        window = None
+        if streamer is not None and self._active is not None and not self._stream_stop.is_set():
+            window = streamer.interpolation_window
+        margin = 3.0 * self.config.sync_period
+        if (
+            window is not None
+            and window[0] + margin < status.time < window[1] - margin
+            and not status.ip_active
+        ):
+            raise DriveLeftOperation(
+                cfg.node_id,
+                f"stopped interpolating while records remain (0x20C4:01 = "
+                f"0x{status.buffer_status:04X}, ip mode active clear, no EMCY)",
+            )
 
     def _watch_reference(self, cfg: AxisConfig, statusword: int, received: float) -> None:
         """Drop the reference of a drive whose status shows bit 15 clear (a reset drive)."""
@@ -1889,13 +1955,16 @@ class Epos2Driver:
     def _monitor(self) -> None:
         period = max(self.config.loop_period, 0.01)
         while not self._monitor_stop.wait(period):
+            producers = self._producers
+            if producers is not None:
+                producers.kick()  # SYNC and the heartbeat go on while this loop runs
             try:
                 streamer = self._streamer
                 if streamer is not None:
                     # The stream loop itself may be the one that is late: check from here too.
                     streamer.check_keeping_up()
                 self._check_health()
-            except (DriveLost, DriveFault, FlowControlError) as exc:
+            except (DriveLost, DriveLeftOperation, DriveFault, FlowControlError) as exc:
                 streamer = self._streamer
                 self._fault(exc, *self._points_of_active(streamer.points_sent if streamer else 0))
 
@@ -1912,6 +1981,7 @@ class Epos2Driver:
                 raise DriverStateError("recover: driver is unconfigured; configure it first")
             if self._homing_active:
                 raise DriverStateError("recover refused: the axes are homing; ~/halt stops it")
+            self._watch_enabled_since = self._watch_fault_since = None
         self._stop_stream()
         self._check_answering(self._axes)
         # A drive may have rebooted (e.g. after a power loss): its heartbeats and PDO layout are
@@ -1933,6 +2003,7 @@ class Epos2Driver:
             self._fault_reason = ""
         if self._state is DriverState.ACTIVE:
             self._prepare_ipm()
+        self._watch_fault_since = time.monotonic()
         self._set_status(MotionStatus(MotionState.IDLE, "recovered"))
 
     # ------------------------------------------------------------------ homing
@@ -2006,6 +2077,7 @@ class Epos2Driver:
     ) -> HomingReport:
         skipped: List[Tuple[str, str]] = []
         selected: List[Tuple[int, AxisConfig, Epos2Axis, JointHoming, HomingSetup]] = []
+        missing: List[str] = []
         for i, (cfg, axis) in enumerate(zip(self.config.axes, self._axes)):
             if cfg.joint not in wanted:
                 continue
@@ -2018,10 +2090,15 @@ class Epos2Driver:
                 skipped.append((cfg.joint, "already referenced"))
                 continue
             if cfg.homing is None or cfg.homing_setup is None:
-                raise ConfigError(
-                    "homing_method", f"home: no homing set-up for {cfg.joint} (homing_method)"
-                )
+                missing.append(cfg.joint)
+                continue
             selected.append((i, cfg, axis, cfg.homing, cfg.homing_setup))
+        if missing:  # before any axis moves
+            raise ConfigError(
+                "homing_method",
+                f"homing refused: no homing_method for {', '.join(missing)} (0, the default); "
+                "set one per joint (35 = here, only if the robot stands at home_position)",
+            )
         outcomes: Dict[int, HomingOutcome] = {}
 
         def failed(i: int, cfg: AxisConfig, exc: Epos2Error, elapsed: float = 0.0) -> None:
@@ -2220,6 +2297,7 @@ class Epos2Driver:
             The final status: HALTED for a running motion, FAULT kept, else IDLE.
         """
         previous, streamer = self.motion_status, self._streamer
+        self._watch_enabled_since = None  # the power stages go off on purpose
         self._stop_stream()
         halted_at = time.monotonic()
         failed = self._halt_all() if self._axes else []

@@ -83,7 +83,7 @@ from epos2_driver.protocol.emcy_codes import (
     EmcyCode,
     ErrorRegisterBit,
 )
-from epos2_driver.protocol.epos2_facts import find_entry
+from epos2_driver.protocol.epos2_facts import find_entry, power_on_value
 from epos2_driver.protocol.hermite import (
     HermiteSegment,
     counts_per_ms_to_rpm,
@@ -167,7 +167,7 @@ def _factory(address: ObjectAddress) -> int:
     """The EPOS2's factory power-on value of ``address`` (0 when the table has none)."""
     entry = find_entry(address.index, address.subindex)
     assert entry is not None, address
-    value = entry.power_on_value(0)
+    value = power_on_value(entry)
     return value if isinstance(value, int) else 0
 
 
@@ -607,6 +607,23 @@ class Epos2Model:
     ) -> None:
         """Enter the Fault state with EMCY ``code`` (used for fault injection too)."""
         self._fault(code, register, data)
+
+    def external_stop(self, kind: str) -> None:
+        """Leave Operation enabled without an EMCY, as an enable input or a safety circuit does.
+
+        Args:
+            kind: ``"quick_stop"`` (Quick stop active: ramp with 0x6085, then Switch on
+                disabled) or ``"disable"`` (Switch on disabled at once: power stage off).
+
+        Raises:
+            ValueError: another ``kind``, or the drive is not in Operation enabled.
+        """
+        if kind not in ("quick_stop", "disable"):
+            raise ValueError(f"kind must be 'quick_stop' or 'disable', not {kind!r}")
+        if self.state is not State402.OPERATION_ENABLED:
+            raise ValueError(f"the drive is {self.state.value.lower()}, not operation enabled")
+        new = State402.QUICK_STOP_ACTIVE if kind == "quick_stop" else State402.SWITCH_ON_DISABLED
+        self._enter_state(self.state, new)
 
     def clear_error_history(self) -> None:
         """Handle a write of 0 to 0x1003:00."""
