@@ -103,6 +103,7 @@ from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 from trajectory_msgs.msg import JointTrajectory  # type: ignore[import-untyped]
 
 from hybrid_description import ParameterError, RobotDescription, description_from_parameters
+from hybrid_description.ros_executor import PoolExecutor, drain
 from hybrid_description.ros_parameters import (
     declare_checked_parameters,
     declare_description_parameters,
@@ -876,21 +877,6 @@ def install_stop_signals() -> StopRequest:
     return stop
 
 
-def _drain(executor: rclpy.executors.Executor, timeout: float) -> None:
-    """Wait (bounded) for the callbacks the executor handed to its threads to finish.
-
-    Jazzy's ``MultiThreadedExecutor.shutdown`` does not wait for them; a callback that is
-    still queued when the node is destroyed fails and rclpy prints its exception bare on
-    stderr at exit.
-    """
-    deadline = time.monotonic() + timeout
-    for task in list(getattr(executor, "_futures", [])):
-        while not task.done() and time.monotonic() < deadline:
-            time.sleep(0.005)
-        if task.done():
-            task.exception()  # fetched: nothing printed at exit
-
-
 def spin(node: Epos2DriverNode, on_exit: Optional[Callable[[], None]] = None) -> int:
     """Spin ``node`` on a two-thread executor until SIGINT, SIGTERM or a context shutdown.
 
@@ -905,7 +891,7 @@ def spin(node: Epos2DriverNode, on_exit: Optional[Callable[[], None]] = None) ->
     Returns:
         The exit status: 0, or 1 when a callback raised.
     """
-    executor = rclpy.executors.MultiThreadedExecutor(num_threads=2, context=node.context)
+    executor = PoolExecutor(num_threads=2, context=node.context)
     executor.add_node(node)
     stop = install_stop_signals()
     status = 0
@@ -922,7 +908,7 @@ def spin(node: Epos2DriverNode, on_exit: Optional[Callable[[], None]] = None) ->
         status = 1
     finally:
         executor.shutdown(timeout_sec=0)
-        _drain(executor, timeout=5.0)
+        drain(executor, timeout=5.0)
         try:
             node.shut_down(stop.reason or "context shut down")
         finally:

@@ -31,10 +31,11 @@ one line on stderr naming the key.
 Start-up: a short plan with every time law (:meth:`TrajectoryServer._warm_up`) before the
 actions are offered, so that no goal pays for loading the planner.
 
-Threads: a multi-threaded executor (rclpy's, without its busy loop: :class:`_Executor`); goals
-run in a reentrant group (a new goal executes while
-the old one is still being stopped), the subscriptions and the driver's service clients in a
-group of their own, so that waiting goals never block statuses, joint states or feedback.
+Threads: a multi-threaded executor (rclpy's, without its busy loop:
+:class:`hybrid_description.ros_executor.PoolExecutor`); goals run in a reentrant group (a
+new goal executes while the old one is still being stopped), the subscriptions and the
+driver's service clients in a group of their own, so that waiting goals never block
+statuses, joint states or feedback.
 SIGINT / SIGTERM: running goals halt the drives and end ABORTED (HALTED, "server shutting
 down"), then the node exits 0.
 
@@ -50,7 +51,7 @@ import threading
 import time
 from dataclasses import dataclass
 from types import FrameType
-from typing import Any, Callable, Dict, List, Optional, Set, Tuple
+from typing import Any, Callable, List, Optional, Set, Tuple
 
 import numpy as np
 import rclpy
@@ -68,6 +69,7 @@ from std_srvs.srv import Trigger  # type: ignore[import-untyped]
 from trajectory_msgs.msg import JointTrajectory  # type: ignore[import-untyped]
 
 from hybrid_description import ParameterError, description_from_parameters
+from hybrid_description.ros_executor import PoolExecutor, drain
 from hybrid_description.ros_parameters import (
     declare_checked_parameters,
     declare_description_parameters,
@@ -129,8 +131,6 @@ STANDSTILL_TIMEOUT = 2.0
 #: m or rad. The move planned with every time law at start-up (:meth:`_warm_up`): 10 mm of
 #: tool0 along y from home, 10 mrad of wrist_1.
 WARM_UP_MOVE = 0.01
-#: Longest wait of the executor's spin for a thread of its pool to start a callback, s.
-QUEUED_WAIT = 0.05
 #: Longest wait for the running goals to end once the server shuts down, s.
 SHUTDOWN_WAIT = 3.0
 #: A trajectory the driver refused (REJECTED: nothing of it was sent) for a reason a later
@@ -1102,74 +1102,6 @@ def _full_name(info: Any) -> str:
 
 
 # ---------------------------------------------------------------------------------- main
-class _Executor(rclpy.executors.MultiThreadedExecutor):
-    """rclpy's ``MultiThreadedExecutor`` without its busy loop on callbacks not yet started.
-
-    rclpy 7.1.6 (Jazzy) yields a callback it handed to its thread pool again, without waiting,
-    as long as no thread of the pool has started it (ros2/rclpy#1452, fixed upstream by
-    ros2/rclpy#1547); its spin loop then holds the GIL that the pool's threads need to start
-    it. With the driver's 50 Hz joint_states that kept the idle server at 86 to 95 % of a core,
-    and a plan_linear in the pool ran 10 to 30 times slower than alone. Here a callback is
-    handed to the pool once; yielded again before a thread started it, the spin waits for that
-    start (at most :data:`QUEUED_WAIT`) instead.
-    """
-
-    def __init__(self, num_threads: int, context: Any) -> None:
-        super().__init__(num_threads=num_threads, context=context)
-        self._queued: Dict[Any, threading.Event] = {}
-        self._queued_lock = threading.Lock()
-
-    def _spin_once_impl(
-        self, timeout_sec: Any = None, wait_condition: Callable[[], bool] = lambda: False
-    ) -> None:
-        try:
-            handler, _, _ = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)
-        except (
-            rclpy.executors.ExternalShutdownException,
-            rclpy.executors.ShutdownException,
-            rclpy.executors.TimeoutException,
-            rclpy.executors.ConditionReachedException,
-        ):
-            return
-        with self._queued_lock:
-            started = self._queued.get(handler)
-            queued = started is not None
-            if started is None:
-                started = self._queued[handler] = threading.Event()
-        if queued:  # handed to the pool already: wait for a thread to take it
-            started.wait(QUEUED_WAIT)
-            return
-
-        def run() -> None:
-            with self._queued_lock:
-                self._queued.pop(handler, None)
-            started.set()
-            handler()
-
-        self._executor.submit(run)
-        self._futures.append(handler)
-        for future in self._futures[:]:
-            if future.done():
-                self._futures.remove(future)
-                future.result()  # raise any exceptions
-
-
-def _drain(executor: rclpy.executors.Executor, timeout: float) -> None:
-    """Wait (bounded) for the callbacks handed to the executor's threads, fetch their errors.
-
-    Jazzy's ``MultiThreadedExecutor.shutdown`` does not wait for them; one still running when
-    the node is destroyed fails, and rclpy prints its exception bare at exit.
-    """
-    deadline = time.monotonic() + timeout
-    pending = list(getattr(executor, "_futures", []))
-    pending += [task for task, _, _ in list(getattr(executor, "_tasks", []))]
-    for future in pending:
-        while not future.done() and time.monotonic() < deadline:
-            time.sleep(0.005)
-        if future.done():
-            future.exception()  # fetched: nothing printed at exit
-
-
 def _install_signals(stop: threading.Event) -> None:
     """SIGINT and SIGTERM set ``stop`` (rclpy's handlers would end the context at once)."""
 
@@ -1206,7 +1138,7 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f"trajectory_server: error: {exc.summary}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    executor = _Executor(num_threads=EXECUTOR_THREADS, context=node.context)
+    executor = PoolExecutor(num_threads=EXECUTOR_THREADS, context=node.context)
     executor.add_node(node)
     try:
         while not stop.is_set() and node.context.ok():
@@ -1223,7 +1155,7 @@ def main(args: Optional[List[str]] = None) -> int:
         pass
     finally:
         executor.shutdown(timeout_sec=0)
-        _drain(executor, timeout=2.0)
+        drain(executor, timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
