@@ -33,6 +33,9 @@ PROG = "demo"
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the demo; the exit status (see the module's docstring)."""
+    import time
+
+    started = time.monotonic()
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="The paper's straight-line experiment through every node of the stack.",
@@ -94,6 +97,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     result = run_demo(
         config, out_dir, moves, stop, robot, log=lambda line: print(line, flush=True), probe=probe
     )
+    result.wall_time = time.monotonic() - started  # the whole run, the graph check included
     print_result(result, out_dir, log=lambda line: print(line, flush=True))
     return result.exit_code
 
