@@ -187,11 +187,14 @@ def test_the_trajectorys_time_follows_a_late_start_of_the_drives():
 
 
 # ------------------------------------------------------------- which refusals are retried
-def _driver_refusal(offset_s=0.0, dy=0.05):
+def _driver_refusal(offset_s=0.0, dy=0.05, leg_a_upper=None):
     """The server's plan of home -> home + dy along y, and the driver's own REJECTED reason for
     it started ``-offset_s`` late (epos2_driver's check, as its node runs it), ``None`` when
-    the driver accepts it.
+    the driver accepts it. ``leg_a_upper``: the driver's leg_a limit, narrower than the
+    planner's (a driver given another description than the server).
     """
+    import dataclasses
+
     from epos2_driver.errors import TrajectoryRejected
     from epos2_driver.motion import TrajectoryIdentity, rejected_status
     from epos2_driver.trajectory_check import TrajectoryCheckOptions
@@ -206,6 +209,9 @@ def _driver_refusal(offset_s=0.0, dy=0.05):
     goal_T[1, 3] += dy
     plan = plan_linear(robot, start_T, goal_T, seed=robot.home_joints, acceleration_scaling=0.8)
     axes = axis_scalings(robot.description)
+    limits = list(robot.description.joint_limits)
+    if leg_a_upper is not None:
+        limits[0] = dataclasses.replace(limits[0], upper=leg_a_upper)
     rest = StartState.at_rest([a.position_to_counts(q) for a, q in zip(axes, plan.start)])
     try:
         plan_trajectory(
@@ -214,7 +220,7 @@ def _driver_refusal(offset_s=0.0, dy=0.05):
             plan.positions,
             plan.velocities,
             axes,
-            robot.description.joint_limits,
+            limits,
             start=rest,
             offset_s=offset_s,
             check=TrajectoryCheckOptions(check_acceleration_limits=True),  # the driver's
@@ -243,11 +249,10 @@ def test_a_refusal_for_a_late_start_is_retried(late, text):
 
 
 def test_a_refusal_that_a_later_start_cannot_change_is_not_retried():
-    # The issue's goal: leg_a to 0.346 m, beyond the drives' count limits (0.339 m).
-    plan, reason = _driver_refusal(dy=0.15)
-    if reason is None:  # pragma: no cover - the planner refuses it itself (effective limits)
-        pytest.skip("the planner keeps this goal inside the count limits")
-    assert "outside the count limits" in reason, reason
+    # A position the driver refuses (its leg_a limit narrower than the planner's): the planner
+    # itself now refuses what the shipped drives' counts refuse, so the driver is given less.
+    plan, reason = _driver_refusal(dy=0.05, leg_a_upper=0.305)
+    assert reason is not None and "leg_a" in reason and "upper limit 0.305" in reason, reason
     refused = _ended(MotionState.REJECTED, reason, started=False)
     v = verdict(refused, may_retry=True, point_times=plan.times)
     assert not v.retry and v.code == ErrorCode.DRIVER_REJECTED

@@ -86,3 +86,29 @@ def test_names_in_a_parameter_file_are_checked_under_the_nodes_key(tmp_path):
         f"status_timout in {params} ignored: {fqn} has no parameter 'status_timout'; "
         "did you mean 'status_timeout'?",
     ]  # service_qos_depth under /** is ik_server's: no warning here
+
+
+def test_the_bag_recorder_warns_about_a_misspelled_name_too(tmp_path):
+    proc = NodeProcess(
+        "hybrid_bringup",
+        "bag_record",
+        [
+            "-o",
+            str(tmp_path / "bag"),
+            "/x",
+            "--ros-args",
+            "-r",
+            f"__ns:={NS}",
+            "-p",
+            "use_sim_tme:=true",
+        ],
+        log_dir=tmp_path,
+    )
+    try:
+        lines = warnings_of(proc, 1)
+    finally:
+        proc.stop()
+    assert lines[0].endswith(
+        f"]: -p use_sim_tme:=true ignored: {NS}/bag_record has no parameter 'use_sim_tme'; "
+        "did you mean 'use_sim_time'?"
+    ), lines

@@ -135,7 +135,7 @@ from .pacing import BusPacer
 from .parameters import DRIVER_PARAMETERS
 from .protocol.commissioning import parse_overrides
 from .protocol.od import build_epos2_od
-from .referencing import joint_homings, parse_referenced_externally
+from .referencing import NOT_CONFIGURED, joint_homings, parse_referenced_externally
 from .trajectory_cdr import trajectory_stamp_from_cdr
 from .units import axis_scalings
 
@@ -181,6 +181,9 @@ class Epos2DriverNode(LifecycleNode):
             e.g. the simulated drives' start pose as ``home_position``.
         argv: the process's command line, for the type check of ``-p`` and parameter-file
             values (default ``sys.argv``).
+        unset_homing_method: the homing method of every joint when ``homing_method`` is 0
+            (none, the default), e.g. 35 for simulated drives that power up at home; ``None``
+            (a robot): such joints are not homed, ``~/home`` refuses them.
         **kwargs: passed to :class:`rclpy.lifecycle.LifecycleNode` (``context``,
             ``parameter_overrides``, ...).
 
@@ -198,9 +201,11 @@ class Epos2DriverNode(LifecycleNode):
         self,
         parameter_defaults: Optional[Dict[str, Any]] = None,
         argv: Optional[Sequence[str]] = None,
+        unset_homing_method: Optional[int] = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        self._unset_homing_method = unset_homing_method
         refuse_sim_time(self)  # the drives run on wall time (a ParameterError: exit 2)
         defaults = dict(parameter_defaults or {})
         unknown = set(defaults) - {p.name for p in DRIVER_PARAMETERS}
@@ -349,9 +354,12 @@ class Epos2DriverNode(LifecycleNode):
             raise ConfigError(
                 "node_ids", f"node_ids has {len(node_ids)} entries but joint_names {len(names)}"
             )
+        methods = [int(v) for v in self._p("homing_method")]
+        if methods == [NOT_CONFIGURED] and self._unset_homing_method is not None:
+            methods = [self._unset_homing_method]
         homings = joint_homings(
             names,
-            [int(v) for v in self._p("homing_method")],
+            methods,
             [float(v) for v in self._p("home_position")],
             [float(v) for v in self._p("home_offset")],
             float(self._p("homing_speed_scaling")),

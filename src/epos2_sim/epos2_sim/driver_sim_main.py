@@ -116,14 +116,16 @@ def main(args: Optional[List[str]] = None) -> int:
     node = build_node(
         NAME,
         lambda: Epos2DriverNode(
-            # the simulated drives power up at the home pose: homing "here" (35) is right
-            parameter_defaults={"home_position": home_positions(), "homing_method": [35]},
+            parameter_defaults={"home_position": home_positions()},
             parameter_overrides=[
                 Parameter("can_interface", Parameter.Type.STRING, SIM_INTERFACE),
                 # the simulated axes are referenced as part of ~/init and autostart
                 Parameter("home_on_init", Parameter.Type.BOOL, True),
             ],
             argv=args,
+            # the simulated drives power up at the home pose: with no homing_method given,
+            # "here" (35) is right for them (on a robot, ~/home then refuses)
+            unset_homing_method=35,
         ),
     )
     if node is None:

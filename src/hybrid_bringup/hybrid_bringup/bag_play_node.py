@@ -38,6 +38,7 @@ from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]
 from hybrid_bringup.bringup.graph import GraphSnapshot
 from hybrid_bringup.bringup.readiness import DISCOVERY_WAIT, graph_snapshot
 from hybrid_bringup.bringup.signals import install_stop_handlers
+from hybrid_description.ros_parameters import warn_undeclared_parameters
 
 from .bag_record_node import message_class, rclpy_qos
 from .bags.reader import BagMessage, BagReader, BagTopic
@@ -236,6 +237,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     player: Optional[BagPlayer] = None
     try:
         player = BagPlayer()
+        warn_undeclared_parameters(player, full)
         live: Dict[str, frozenset] = {}
         if args.topics is None or args.clock is not None:
             live = player.live_publishers(DISCOVERY_WAIT, stop)

@@ -27,6 +27,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from hybrid_bringup.bringup.signals import install_stop_handlers
+from hybrid_description.ros_parameters import warn_undeclared_parameters
 
 from .bags.recording import normalize_topic, selected, subscription_qos
 from .bags.writer import BagWriter, TopicQos
@@ -181,6 +182,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     code = 0
     try:
         node = BagRecorder(writer, args.topics, args.all)
+        warn_undeclared_parameters(node, full)
         executor.add_node(node)
         what = "every topic" if args.all else ", ".join(args.topics)
         print(f"bag_record: recording to {args.output}: {what}", flush=True)

@@ -781,9 +781,12 @@ class TrajectoryServer(Node):
         else:
             goal_handle.abort()
         took = time.monotonic() - run.started
-        text = (
-            f"{action} goal {run.id}: {ending} {code_name(result.error_code)} after {took:.2f} s"
-            + (f": {result.message}" if result.message else "")
+        done = {"succeed": "succeeded", "canceled": "canceled"}.get(ending, "aborted")
+        code = (
+            "" if result.error_code == ErrorCode.SUCCESS else f" ({code_name(result.error_code)})"
+        )
+        text = f"{action} goal {run.id}: {done}{code} after {took:.2f} s" + (
+            f": {result.message}" if result.message else ""
         )
         if result.error_code == ErrorCode.SUCCESS:
             self.get_logger().info(text)
