@@ -1,11 +1,14 @@
-"""The controlled stop before the power stages go off: halt, standstill, disable.
+"""The controlled stop before the power stages go off: halt, standstill, quick stop, disable.
 
-On shutdown (Ctrl-C, SIGTERM, the lifecycle ``shutdown`` transition) and on ``cleanup`` the
-driver does not cut the power of a moving axis. :meth:`Epos2Driver.stop_and_disable
+On shutdown (Ctrl-C, SIGTERM, the lifecycle ``shutdown`` transition), on ``cleanup`` and on
+``on_error`` the driver never cuts the power of a moving axis. :meth:`Epos2Driver.stop_and_disable
 <.driver.Epos2Driver.stop_and_disable>` stops the stream, halts every drive (controlword
-0x010F by RPDO2: the drive decelerates with its profile deceleration 0x6084), waits at most a
-timeout for every drive to stand still, and only then switches every power stage off
-(controlword 0x0006 *Shutdown* by SDO, state *Ready to switch on*).
+0x010F: the drive decelerates with its profile deceleration 0x6084), waits at most a timeout for
+every drive to stand still; a drive still moving then gets a quick stop (controlword 0x0002 by
+SDO: it ramps with its quick stop deceleration 0x6085 and switches its power stage off itself
+at the end, *Switch on disabled*), waited for as long again. Only the drives at standstill get
+controlword 0x0006 (*Shutdown*, state *Ready to switch on*); a drive that is still moving after
+both waits is left to its own quick stop ramp and reported.
 
 A drive stands still when it is no longer driven (any state but *Operation enabled*: fault,
 power stage off) or when the positions of its status TPDOs received after the halt stay within
@@ -38,6 +41,8 @@ __all__ = [
     "StandstillTracker",
     "wait_for_standstill",
     "power_off",
+    "quick_stop",
+    "wait_until_unpowered",
     "final_stop_status",
 ]
 
@@ -130,6 +135,44 @@ def wait_for_standstill(
         time.sleep(poll)
 
 
+def quick_stop(axes: Sequence[Epos2Axis]) -> List[str]:
+    """Controlword 0x0002 (*Quick stop*) by SDO, drive by drive.
+
+    Each drive ramps with its quick stop deceleration 0x6085 and switches its power stage off
+    itself at rest (*Switch on disabled*).
+
+    Returns:
+        One text per drive that refused or did not answer, empty when all took it.
+    """
+    failed = []
+    for axis in axes:
+        try:
+            axis.write(controlword_write(Controlword.QUICK_STOP, "quick stop: still moving"))
+        except Epos2Error as exc:
+            failed.append(f"drive {axis.node_id}: quick stop: {exc}")
+    return failed
+
+
+def wait_until_unpowered(
+    axes: Sequence[Epos2Axis], since: float, timeout: float, poll: float = POLL_PERIOD
+) -> List[int]:
+    """Wait until no drive reports a powered state in a status TPDO newer than ``since``.
+
+    Returns:
+        The node ids of the drives still powered (or silent) after ``timeout``.
+    """
+    deadline = since + timeout
+    while True:
+        pending = [
+            a.node_id
+            for a in axes
+            if a.status is None or a.status.time <= since or a.status.state in POWERED_STATES
+        ]
+        if not pending or time.monotonic() >= deadline:
+            return pending
+        time.sleep(poll)
+
+
 def power_off(axes: Sequence[Epos2Axis]) -> List[str]:
     """Switch every power stage off: controlword 0x0006 (*Shutdown*) by SDO, drive by drive.
 
@@ -160,6 +203,7 @@ def final_stop_status(
     reason: str,
     *,
     still_moving: Sequence[str] = (),
+    quick_stopped: Sequence[str] = (),
     failed: Sequence[str] = (),
     timeout: float = 0.0,
     points_sent: Optional[int] = None,
@@ -172,7 +216,9 @@ def final_stop_status(
     Args:
         previous: the status before the stop.
         reason: why the drives were stopped (e.g. ``node shutting down (SIGINT)``).
-        still_moving: the drives (as text) not at standstill when the power went off.
+        still_moving: the drives (as text) still moving after the quick stop too: left in
+            their quick stop ramp, power stage on.
+        quick_stopped: the drives (as text) not at standstill after the halt: quick-stopped.
         failed: the halt or power-off commands that failed.
         timeout: the standstill timeout, s (for the text).
         points_sent: records sent of a running motion (``None``: those of ``previous``).
@@ -181,8 +227,10 @@ def final_stop_status(
         The final status.
     """
     text = f"{reason}: drives halted and power stages off"
+    if quick_stopped:
+        text += f"; quick stop after {timeout:.1f} s for " + ", ".join(quick_stopped)
     if still_moving:
-        text += f"; not at standstill after {timeout:.1f} s: " + ", ".join(still_moving)
+        text += "; still moving, left in their quick stop ramp: " + ", ".join(still_moving)
     if failed:
         text += "; failed: " + "; ".join(failed)
     if previous.state == MotionState.MOVING:  # the trajectory's other fields carry over

@@ -62,7 +62,14 @@ from numpy.typing import ArrayLike
 from hybrid_description import JointLimit
 
 from .bus_admission import bus_budget, check_bus_config, check_bus_load
-from .controlled_stop import final_stop_status, power_off, wait_for_standstill
+from .controlled_stop import (
+    POWERED_STATES,
+    final_stop_status,
+    power_off,
+    quick_stop,
+    wait_for_standstill,
+    wait_until_unpowered,
+)
 from .drive_limits import DriveLimits, check_drive_limits
 from .errors import (
     AxesNotReferenced,
@@ -185,6 +192,9 @@ _RETRY = _Retry()
 _Outcome = Union[PlannedTrajectory, None, _Retry]
 
 
+#: Longest wait (s) for standstill, and then for a quick stop, when the drives are released
+#: while powered (``cleanup`` without a controlled stop before, e.g. from ``on_error``).
+RELEASE_STOP_TIMEOUT = 2.0
 #: How long (s) a drive may show Fault in its status TPDO before its EMCY is read; after it, a
 #: Fault with no EMCY (a lost frame) is a fault of its own.
 FAULT_EMCY_GRACE = 0.05
@@ -934,22 +944,34 @@ class Epos2Driver:
         ):
             self._monitor_thread.join(timeout=2.0)
         self._monitor_thread = None
+        powered = [a for a in self._axes if a.status is None or a.status.state in POWERED_STATES]
+        if powered:  # e.g. on_error: a controlled stop first, never a moving axis powered off
+            self.stop_and_disable("released", RELEASE_STOP_TIMEOUT)
         with self._lock:
             for axis in self._axes:
                 try:
                     # Leave no drive powered without supervision: Shutdown (0x0006) switches
-                    # the power stage off (Ready to switch on).
+                    # the power stage off (Ready to switch on); read back to confirm.
                     axis.write(controlword_write(Controlword.SHUTDOWN, "shutdown on release"))
+                    off = axis.state() not in POWERED_STATES
                 except Epos2Error as exc:
                     logger.warning("drive %d: shutdown on release failed: %s", axis.node_id, exc)
-                try:
-                    # A deliberate release: the drive stops watching the master's heartbeat
-                    # before it stops (a crash leaves the watch on, and the drives stop).
-                    axis.set_consumer_heartbeat(self.config.master_node_id, 0)
-                except Epos2Error as exc:
-                    logger.warning(
-                        "drive %d: consumer heartbeat off failed: %s", axis.node_id, exc
+                    off = False
+                if not off:  # the watch stays on: the drive stops when the heartbeat does
+                    logger.error(
+                        "drive %d: power-off not confirmed; it keeps watching the master's "
+                        "heartbeat, which now ends",
+                        axis.node_id,
                     )
+                else:
+                    try:
+                        # A deliberate release of a drive whose power stage is off: it stops
+                        # watching the master's heartbeat (a crash leaves the watch on).
+                        axis.set_consumer_heartbeat(self.config.master_node_id, 0)
+                    except Epos2Error as exc:
+                        logger.warning(
+                            "drive %d: consumer heartbeat off failed: %s", axis.node_id, exc
+                        )
                 axis.close()
             self._axes = []
             self._references = {}
@@ -2305,11 +2327,18 @@ class Epos2Driver:
             a for c, a in zip(self.config.axes, self._axes) if c.node_id not in self._lost
         ]
         moving = wait_for_standstill(reachable, halted_at, timeout)
-        failed += power_off(self._axes)
+        still: List[int] = []
+        if moving:  # never power off a moving axis: its own quick stop ramp stops it first
+            movers = [a for a in reachable if a.node_id in moving]
+            stopped_at = time.monotonic()
+            failed += quick_stop(movers)
+            still = wait_until_unpowered(movers, stopped_at, timeout)
+        failed += power_off([a for a in self._axes if a.node_id not in still])
         status = final_stop_status(
             previous,
             reason,
-            still_moving=[f"drive {n} ({self._joint_of(n)})" for n in moving],
+            still_moving=[f"drive {n} ({self._joint_of(n)})" for n in still],
+            quick_stopped=[f"drive {n} ({self._joint_of(n)})" for n in moving],
             failed=failed,
             timeout=timeout,
             points_sent=streamer.points_sent if streamer is not None else None,

@@ -625,7 +625,11 @@ class Epos2DriverNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state) -> TransitionCallbackReturn:
-        """Release the bus."""
+        """Release the bus.
+
+        The driver's release stops powered drives first (never a moving axis powered off),
+        and keeps a drive's heartbeat watch until its power-off is read back.
+        """
         self.get_logger().debug(f"on_error (from {state.label})")
         self.release_bus()
         return TransitionCallbackReturn.SUCCESS
