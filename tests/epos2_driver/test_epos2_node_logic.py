@@ -65,10 +65,17 @@ def test_final_stop_status_keeps_the_motion_counts_and_faults():
     )
     assert halted.reason == "node shutting down (SIGINT): drives halted and power stages off"
     fault = MotionStatus(MotionState.FAULT, "drive 6 (wrist_3): EMCY", 6, "wrist_3")
-    kept = final_stop_status(fault, "cleanup", still_moving=["drive 2 (leg_b)"], timeout=2.0)
+    kept = final_stop_status(
+        fault,
+        "cleanup",
+        still_moving=["drive 2 (leg_b)"],
+        quick_stopped=["drive 2 (leg_b)", "drive 3 (leg_c)"],
+        timeout=2.0,
+    )
     assert kept.state == MotionState.FAULT and kept.node_id == 6
     assert kept.reason.startswith("drive 6 (wrist_3): EMCY; cleanup: ")
-    assert "not at standstill after 2.0 s: drive 2 (leg_b)" in kept.reason
+    assert "quick stop after 2.0 s for drive 2 (leg_b), drive 3 (leg_c)" in kept.reason
+    assert "still moving, left in their quick stop ramp: drive 2 (leg_b)" in kept.reason
     assert final_stop_status(MotionStatus(MotionState.FINISHED), "x").state == MotionState.IDLE
 
 

@@ -192,6 +192,14 @@ _RETRY = _Retry()
 _Outcome = Union[PlannedTrajectory, None, _Retry]
 
 
+def _powered(axis: Epos2Axis) -> bool:
+    """The drive's power stage is on, by an SDO read of its statusword (False: no answer)."""
+    try:
+        return axis.state() in POWERED_STATES
+    except Epos2Error:
+        return False
+
+
 #: Longest wait (s) for standstill, and then for a quick stop, when the drives are released
 #: while powered (``cleanup`` without a controlled stop before, e.g. from ``on_error``).
 RELEASE_STOP_TIMEOUT = 2.0
@@ -944,8 +952,8 @@ class Epos2Driver:
         ):
             self._monitor_thread.join(timeout=2.0)
         self._monitor_thread = None
-        powered = [a for a in self._axes if a.status is None or a.status.state in POWERED_STATES]
-        if powered:  # e.g. on_error: a controlled stop first, never a moving axis powered off
+        if any(_powered(axis) for axis in self._axes):
+            # e.g. on_error: a controlled stop first, never a moving axis powered off
             self.stop_and_disable("released", RELEASE_STOP_TIMEOUT)
         with self._lock:
             for axis in self._axes:
