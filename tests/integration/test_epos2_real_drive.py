@@ -191,6 +191,17 @@ def test_bad_overrides_are_refused_with_the_reason(text, match):
 
 
 # ----------------------------------------------------------------------- 7. mode and units
+def test_a_drive_slow_to_show_its_new_mode_is_waited_for(request, axes, joint_limits):
+    """0x6061 may lag the 0x6060 write: it is polled (up to 0.5 s), not read once."""
+    r = _rig(request, axes, joint_limits)
+    r.sims.drives[3].delay_mode_switch(0.1)  # 0x6061 shows mode 7 only 100 ms after the write
+    d = r.driver
+    d.configure()
+    d.activate()  # before: ModeError "0x6061 reads 1"
+    assert d.lifecycle_state == "active"
+    assert r.sims.drives[3].model.state is State402.OPERATION_ENABLED
+
+
 def test_a_drive_not_showing_mode_7_is_not_enabled(request, axes, joint_limits):
     r = _rig(request, axes, joint_limits)
     r.sims.drives[3].ignore_mode_writes()  # 0x6060 = 7 acknowledged, 0x6061 stays 1

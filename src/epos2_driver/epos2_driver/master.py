@@ -162,6 +162,11 @@ SPLICE_ABORT_MARGIN = 0.1
 
 logger = logging.getLogger(__name__)
 
+#: Longest wait (s) for the modes of operation display 0x6061 to show the mode written to
+#: 0x6060 (CiA 402 leaves the switch time to the device), and how often it is read meanwhile.
+MODE_SWITCH_TIMEOUT = 0.5
+MODE_POLL_PERIOD = 0.01
+
 _STATUS_TPDO = struct.Struct("<HHi")
 #: RPDO3: controlword (16 bit), profile deceleration 0x6084 (32 bit).
 _SYNC_CONTROL = struct.Struct("<HI")
@@ -899,11 +904,20 @@ class Epos2Axis:
         """Modes of operation display 0x6061 (by SDO)."""
         return self.read(MODES_OF_OPERATION_DISPLAY)
 
-    def check_mode(self, wanted: int) -> None:
-        """Raise :class:`~.errors.ModeError` unless 0x6061 reads ``wanted``."""
-        actual = self.mode_display()
-        if actual != wanted:
-            raise ModeError(self.node_id, wanted, actual)
+    def check_mode(self, wanted: int, timeout: float = MODE_SWITCH_TIMEOUT) -> None:
+        """Poll 0x6061 until it reads ``wanted`` (a drive may take a while to switch modes).
+
+        Raises:
+            ModeError: 0x6061 still shows another mode after ``timeout`` s (the last value).
+        """
+        deadline = time.monotonic() + timeout
+        while True:
+            actual = self.mode_display()
+            if actual == wanted:
+                return
+            if time.monotonic() >= deadline:
+                raise ModeError(self.node_id, wanted, actual)
+            time.sleep(MODE_POLL_PERIOD)
 
     def fill_level(self) -> int:
         """Records in the FIFO (0x60C4:04, by SDO)."""

@@ -446,6 +446,8 @@ class SimDrive:
         self.nmt_state = NmtState.BOOTUP
         self._silent = False
         self._ignore_mode = False
+        self._mode_delay = 0.0  # s of drive time before 0x6061 shows a newly written mode
+        self._mode_shown: Optional[Tuple[int, float]] = None  # (mode shown, until drive time)
         self._delay = 0.0
         self._refusals: List[SdoRefusal] = []
         self._delayed = _DelayedSender(self._send_now)
@@ -467,7 +469,7 @@ class SimDrive:
             STATUSWORD: lambda: m.statusword,
             CONTROLWORD: lambda: m.controlword,
             MODES_OF_OPERATION: lambda: m.mode,
-            MODES_OF_OPERATION_DISPLAY: lambda: m.mode,
+            MODES_OF_OPERATION_DISPLAY: self._mode_display,
             POSITION_DEMAND_VALUE: lambda: m.position_demand,
             POSITION_ACTUAL_VALUE: lambda: m.position_actual,
             VELOCITY_ACTUAL_VALUE: lambda: m.velocity_actual_rpm,
@@ -573,6 +575,23 @@ class SimDrive:
         """Stop (or resume) answering: no SDO/NMT/PDO handling, no frames out."""
         with self._lock:
             self._silent = bool(silent)
+
+    def _mode_display(self) -> int:
+        shown = self._mode_shown
+        if shown is not None and self.time < shown[1]:
+            return shown[0]
+        return int(self.model.mode)
+
+    def delay_mode_switch(self, seconds: float) -> None:
+        """0x6061 shows a mode written to 0x6060 only ``seconds`` (drive time) later; 0 = at once.
+
+        Raises:
+            ValueError: If ``seconds`` is negative.
+        """
+        if seconds < 0:
+            raise ValueError("delay must be >= 0")
+        with self._lock:
+            self._mode_delay = float(seconds)
 
     def ignore_mode_writes(self, ignore: bool = True) -> None:
         """Acknowledge 0x6060 writes without changing the mode (0x6061 keeps the old one)."""
@@ -872,6 +891,8 @@ class SimDrive:
                 m.write_controlword(value)
             elif index == MODES_OF_OPERATION.index:
                 if not self._ignore_mode:
+                    if self._mode_delay > 0.0:
+                        self._mode_shown = (int(m.mode), self.time + self._mode_delay)
                     m.write_mode(value)
                 return
             elif address == IP_BUFFER_CLEAR:
