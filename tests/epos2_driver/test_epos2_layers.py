@@ -32,11 +32,13 @@ PACKAGES = (
     "epos2_driver",
     "epos2_sim",
 )
-#: The modules that may import rclpy: the ROS nodes and the description's ROS parameters.
+#: The modules that may import rclpy: the ROS nodes, the description's ROS parameters and the
+#: nodes' executor.
 NODE_MODULES = frozenset(
     {
         "epos2_driver.driver_node",
         "epos2_sim.driver_sim_main",
+        "hybrid_description.ros_executor",
         "hybrid_description.ros_parameters",
         "hybrid_kinematics.ik_server",
         "hybrid_kinematics.node_main",

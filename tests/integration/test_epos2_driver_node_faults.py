@@ -16,7 +16,6 @@ rclpy = pytest.importorskip("rclpy")
 from builtin_interfaces.msg import Duration  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from epos2_helpers import smooth_move  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -25,6 +24,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E
 from epos2_driver.driver_node import Epos2DriverNode  # noqa: E402
 from epos2_driver.protocol.cia402 import State402  # noqa: E402
 from epos2_sim.sim_group import SimulatedDrives  # noqa: E402
+from hybrid_description.ros_executor import PoolExecutor  # noqa: E402
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 
 HOME = (0.30, 0.31438193332314757, 0.30, 0.0, -0.5, 0.0, 0.0)
@@ -57,7 +57,7 @@ def stack():
         HOME,
     ).start()
     client = rclpy.create_node("fault_test_client", context=ctx)
-    executor = MultiThreadedExecutor(num_threads=3, context=ctx)
+    executor = PoolExecutor(num_threads=3, context=ctx)
     executor.add_node(node)
     executor.add_node(client)
     thread = threading.Thread(target=executor.spin, daemon=True)

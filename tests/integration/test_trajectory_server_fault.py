@@ -15,7 +15,6 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from ros_helpers import call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
@@ -31,6 +30,7 @@ from test_trajectory_server_client import (  # noqa: E402
 
 from epos2_driver.driver_node import Epos2DriverNode  # noqa: E402
 from epos2_sim.sim_group import SimulatedDrives  # noqa: E402
+from hybrid_description.ros_executor import PoolExecutor  # noqa: E402
 from hybrid_interfaces.action import MoveLinear  # noqa: E402
 from hybrid_interfaces.msg import MotionStatus  # noqa: E402
 from hybrid_kinematics import load_robot  # noqa: E402
@@ -71,7 +71,7 @@ def stack(tmp_path_factory):
         [a.scaling for a in config.axes],
         tuple(robot.home_joints),
     ).start()
-    executor = MultiThreadedExecutor(num_threads=3, context=ctx)
+    executor = PoolExecutor(num_threads=3, context=ctx)
     executor.add_node(driver)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
