@@ -126,9 +126,14 @@ def test_a_fault_mid_line_stops_every_axis_close_to_the_line(axes, joint_limits,
         f"(reaction {i['reaction'] * 1e3:.0f} ms, at rest within {i['spread'] * 1e3:.0f} ms)"
     )
     assert c["nominal"] < 50e-6  # the simulated axes follow the line within their 2 ms lag
-    # the faulted drive's own ramp (0x6085 from its velocity) sets the common stop time
+    # the faulted drive's own ramp (0x6085 from its velocity) sets the common stop time, or an
+    # axis that cannot stop within it even at its quick stop deceleration (the simulated
+    # drives' 0x6085, 10000 rpm/s) does: mid-line legs A and C run at nearly the same speed,
+    # and the faulted one's ramp is shortened by twice the EMCY-to-halt latency
     ramps = c["ramps"]
-    assert ramps is not None and ramps.limited_by == FAULTED_NODE - 1
+    assert ramps is not None and ramps.limited_by is not None
+    limiting = ramps.limited_by
+    assert limiting == FAULTED_NODE - 1 or ramps.decelerations[limiting] == 10000, ramps
     assert 0.05 < ramps.stop_time < 0.5
     # the others took the halt on one SYNC, and those that carry the motion (not stopped by
     # the deceleration floor, having little way to go) come to rest together (model time);
