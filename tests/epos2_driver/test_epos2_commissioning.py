@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 
 from epos2_driver.drive_limits import DriveLimits, check_drive_limits
-from epos2_driver.errors import TrajectoryRejected
+from epos2_driver.errors import ConfigError, TrajectoryRejected
 from epos2_driver.protocol.commissioning import (
     COMMISSIONING_OBJECTS,
     OVERRIDABLE,
     DriveCommissioning,
     commissioning_problems,
+    parse_accepted_factory_values,
     parse_overrides,
+    safety_problems,
 )
 from epos2_driver.protocol.epos2_facts import find_entry, power_on_value
 from epos2_driver.protocol.hermite import speed_peaks
@@ -129,3 +131,33 @@ def test_overrides_parse():
     assert (b.address.index, b.address.subindex, b.value, b.node_id) == (0x607D, 1, -300000, 2)
     assert (c.value, c.applies_to(5), b.applies_to(5)) == (1, True, False)
     assert parse_overrides("") == () and parse_overrides("  ") == ()
+
+
+def test_factory_limits_and_no_reaction_to_a_lost_heartbeat_refuse_activation():
+    factory = factory_drive(abort_connection_option=0)
+    problems = safety_problems(factory)
+    assert len(problems) == 5, problems
+    assert problems[0].startswith("0x6007:00 abort connection option is 0 (no action)")
+    text = " ".join(problems)
+    for address in ("0x607D:01", "0x607D:02", "0x607F:00", "0x60C5:00"):
+        assert f"{address} = " in text and f"accept_factory_values {address}" in text
+    # accepted per object by the parameter; 0x6007 = 0 never is
+    accepted = parse_accepted_factory_values("0x607D, 0x60C5:00")
+    left = safety_problems(factory, accepted)
+    assert [p.split()[0] for p in left] == ["0x6007:00", "max"], left
+    assert "0x607F:00" in left[1]
+    # the drive as the simulator commissions it (and the DCF's 0x6007 = 3): nothing to say
+    commissioned = factory_drive(
+        min_position_limit=-350000,
+        max_position_limit=8000,
+        max_profile_velocity=4000,
+        max_acceleration=12000,
+    )
+    assert factory.abort_connection_option == 0 and commissioned.abort_connection_option == 3
+    assert safety_problems(commissioned) == []
+
+
+@pytest.mark.parametrize("text", ["0x6065", "0x607D:03", "607F", "0x60C5=1"])
+def test_only_the_safety_objects_can_be_accepted_at_factory_values(text):
+    with pytest.raises(ConfigError, match="accept_factory_values"):
+        parse_accepted_factory_values(text)

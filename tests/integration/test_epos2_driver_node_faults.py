@@ -55,6 +55,7 @@ def stack():
         [a.node_id for a in config.axes],
         [a.scaling for a in config.axes],
         HOME,
+        limits=[a.limits for a in config.axes],  # commissioned: limits, speeds, accelerations
     ).start()
     client = rclpy.create_node("fault_test_client", context=ctx)
     executor = PoolExecutor(num_threads=3, context=ctx)

@@ -159,7 +159,7 @@ LEG_A_COUNT_LOWER = -230000
 @pytest.fixture(scope="module")
 def stack(domain, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("trajectory_server_drivers")
-    lower = [LEG_A_COUNT_LOWER, -350000, -350000, -352000, -380000, -270000, -2147483648]
+    lower = [LEG_A_COUNT_LOWER, -350000, -350000, -352000, -380000, -270000, -405000]
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     node = rclpy.create_node("trajectory_server_drivers_client", context=ctx)

@@ -70,6 +70,7 @@ def stack(tmp_path_factory):
         [a.node_id for a in config.axes],
         [a.scaling for a in config.axes],
         tuple(robot.home_joints),
+        limits=[a.limits for a in config.axes],  # commissioned: limits, speeds, accelerations
     ).start()
     executor = PoolExecutor(num_threads=3, context=ctx)
     executor.add_node(driver)

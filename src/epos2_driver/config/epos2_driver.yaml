@@ -27,6 +27,7 @@
     master_node_id: 127           # the master's node id (heartbeat 0x700 + id), not one of node_ids
     master_heartbeat_period: 0.1  # s, the master's heartbeat, watched by every drive
     master_heartbeat_timeout: 0.5 # s, drives' consumer heartbeat time (0x1016): no master heartbeat for longer -> the drives stop
+    accept_factory_values: ""     # safety objects accepted at factory values (0x607D, 0x607F, 0x60C5); empty = such a drive is not activated
     commissioning_overrides: ""   # explicit writes of drive limits/ramps, e.g. "0x6065=5000, 3:0x607F=4000"; empty = never written
     pvt_period: 0.01              # s, PVT point spacing; the dispatch loop runs every min(pvt_period/2, 5 ms)
     sdo_timeout: 0.3              # s

@@ -115,6 +115,7 @@ from .protocol.commissioning import (
     CommissioningOverride,
     DriveCommissioning,
     commissioning_problems,
+    safety_problems,
 )
 from .protocol.emcy_codes import BufferStatusBit
 from .protocol.homing import HomingSetup, HomingStatus, is_referenced
@@ -124,7 +125,12 @@ from .protocol.ipm import (
     controlword_write,
     mode_writes,
 )
-from .protocol.od import DEVICE_TYPE, POSITION_ACTUAL_VALUE, PROFILE_DECELERATION
+from .protocol.od import (
+    DEVICE_TYPE,
+    POSITION_ACTUAL_VALUE,
+    PROFILE_DECELERATION,
+    ObjectAddress,
+)
 from .referencing import (
     AxisReference,
     HomingOutcome,
@@ -307,6 +313,8 @@ class DriverConfig:
             (:mod:`.bus_admission`); more is rejected before the first frame.
         overrides: explicit writes of commissioning objects at configure
             (``commissioning_overrides``; none by default).
+        accept_factory_values: safety objects (:data:`~.protocol.commissioning.SAFETY_OBJECTS`)
+            whose factory values do not refuse activation (``accept_factory_values``).
         pvt_period: nominal PVT point spacing of the streams, s; sets :attr:`loop_period`.
         sdo_timeout: SDO response timeout, s.
         enable_timeout: time allowed for the CiA 402 walk to Operation enabled, s.
@@ -350,6 +358,7 @@ class DriverConfig:
     bitrate: int = PARAMETER_DEFAULTS["bitrate"]
     bus_load_limit: float = PARAMETER_DEFAULTS["bus_load_limit"]
     overrides: Tuple[CommissioningOverride, ...] = ()
+    accept_factory_values: Tuple[ObjectAddress, ...] = ()
     enable_timeout: float = 1.0
     ipm: IpmParameters = STREAM_IPM_PARAMETERS
     check: TrajectoryCheckOptions = field(
@@ -828,6 +837,7 @@ class Epos2Driver:
             found.append(c)
             logger.debug("drive %d (%s): %s", cfg.node_id, cfg.joint, c.summary())
             why = commissioning_problems(c, cfg.scaling.counts_per_rev)
+            why += safety_problems(c, self.config.accept_factory_values)
             if why:
                 problems[cfg.node_id] = why
                 for text in why:

@@ -133,7 +133,7 @@ from .motion import (
 )
 from .pacing import BusPacer
 from .parameters import DRIVER_PARAMETERS
-from .protocol.commissioning import parse_overrides
+from .protocol.commissioning import parse_accepted_factory_values, parse_overrides
 from .protocol.od import build_epos2_od
 from .referencing import NOT_CONFIGURED, joint_homings, parse_referenced_externally
 from .trajectory_cdr import trajectory_stamp_from_cdr
@@ -386,6 +386,7 @@ class Epos2DriverNode(LifecycleNode):
             bitrate=int(self._p("bitrate")),
             bus_load_limit=self._p("bus_load_limit"),
             overrides=parse_overrides(self._p("commissioning_overrides"), node_ids),
+            accept_factory_values=parse_accepted_factory_values(self._p("accept_factory_values")),
             referenced_externally=parse_referenced_externally(
                 self._p("referenced_externally"), names
             ),

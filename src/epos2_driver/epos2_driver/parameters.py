@@ -147,6 +147,14 @@ DRIVER_PARAMETERS: Tuple[DriverParameter, ...] = (
         "only limits and ramps; empty = the drives' own values, never written.",
     ),
     _param(
+        "accept_factory_values",
+        "",
+        "Safety objects whose factory values are accepted at activation, comma separated: "
+        "0x607D (software position limits), 0x607F (max profile velocity), 0x60C5 (max "
+        "acceleration); empty = a drive with any of them at its factory value is not "
+        "activated (it would bound nothing itself if the host failed).",
+    ),
+    _param(
         "pvt_period",
         0.01,
         "s. PVT point spacing of the streams you send; the dispatch and supervision loop "

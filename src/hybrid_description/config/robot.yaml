@@ -73,9 +73,11 @@
       direction: [-1, -1, -1, 1, 1, 1, 1]                          # sign of counts per joint motion
       zero_position: [0.242, 0.2435, 0.242, 0.0, 0.0, 0.0, 0.0]    # joint value (m or rad) at 0 counts
       # Software position limits of each drive (commission the drives' 0x607D to match); they
-      # cut the joint limits above. tool_roll count limits: the int32 range (default, not in the paper).
-      count_lower: [-350000, -350000, -350000, -352000, -380000, -270000, -2147483648]   # qc
-      count_upper: [8000, 8000, 8000, 383000, 2000, 260000, 2147483647]                 # qc
+      # cut the joint limits above. tool_roll count limits: its joint range +-pi (+-400000 qc) and
+      # 5000 qc more (default, not in the paper; a drive left at the factory int32 range is
+      # not activated: the driver's accept_factory_values).
+      count_lower: [-350000, -350000, -350000, -352000, -380000, -270000, -405000]   # qc
+      count_upper: [8000, 8000, 8000, 383000, 2000, 260000, 405000]                 # qc
       nominal_speed_rpm: [4300.0, 4300.0, 4300.0, 8000.0, 8000.0, 8000.0, 8000.0]       # motor rpm
 
     # The paper's home pose (Fig. 7): platform (alpha rad, beta rad, h m), wrist (theta1..3 rad), tool_roll rad.

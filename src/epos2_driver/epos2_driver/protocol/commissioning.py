@@ -32,7 +32,11 @@ Checks that refuse activation (:func:`commissioning_problems`):
   sensor type, whose resolution the driver cannot check;
 * position, velocity or acceleration units other than the factory ones (notation 0,
   dimensions 0xAC qc, 0xA4 rpm, 0xA4): the records carry qc and rpm and the limits are
-  compared in rpm and rpm/s.
+  compared in rpm and rpm/s;
+* (:func:`safety_problems`) a drive that would not stop when the master's heartbeat is lost
+  (0x6007 = 0), or whose software position limits 0x607D, max profile velocity 0x607F or max
+  acceleration 0x60C5 are still the factory values (unless ``accept_factory_values`` names
+  the object).
 
 The polarity words are reported only: the description's ``actuators.direction`` is the sign
 between the joint and the counts as the drive counts them, so a polarity changed after the
@@ -48,7 +52,7 @@ from typing import Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple
 from canopen import objectdictionary as cod
 
 from ..errors import ConfigError
-from .epos2_facts import find_entry, type_size
+from .epos2_facts import find_entry, power_on_value, type_size
 from .ipm import IPM_MIN_FIRMWARE
 from .od import (
     ABORT_CONNECTION_OPTION,
@@ -86,6 +90,9 @@ from .od import (
 __all__ = [
     "CommissioningObject",
     "COMMISSIONING_OBJECTS",
+    "SAFETY_OBJECTS",
+    "safety_problems",
+    "parse_accepted_factory_values",
     "OVERRIDABLE",
     "INCREMENTAL_SENSOR_TYPES",
     "QC_PER_ENCODER_LINE",
@@ -322,6 +329,80 @@ def commissioning_problems(c: DriveCommissioning, counts_per_rev: int) -> List[s
                 "limits compared in rpm and rpm/s"
             )
     return problems
+
+
+#: The safety objects that must not be at their factory values (:func:`safety_problems`):
+#: what bounds an axis when the host fails. Each can be accepted at its factory value by the
+#: parameter ``accept_factory_values``.
+SAFETY_OBJECTS: Tuple[ObjectAddress, ...] = (
+    MIN_POSITION_LIMIT,
+    MAX_POSITION_LIMIT,
+    MAX_PROFILE_VELOCITY,
+    MAX_ACCELERATION,
+)
+
+
+def _factory_value(address: ObjectAddress) -> int:
+    entry = find_entry(address.index, address.subindex)
+    value = power_on_value(entry) if entry is not None else None
+    assert isinstance(value, int), address
+    return value
+
+
+def safety_problems(c: DriveCommissioning, accepted: Sequence[ObjectAddress] = ()) -> List[str]:
+    """What would leave the axis unbounded if the host failed (empty: fine).
+
+    * 0x6007 (abort connection option) 0: the drive takes no action when the master's
+      heartbeat (its consumer heartbeat 0x1016) is lost, so a hung or dead host does not stop
+      it. Never accepted.
+    * 0x607D:01/02 software position limits, 0x607F max profile velocity, 0x60C5 max
+      acceleration at their factory values (the DCF's: the int32 range, 25000 rpm,
+      4294967295 rpm/s): the drive itself bounds nothing. Accepted per object by
+      ``accepted`` (the node parameter ``accept_factory_values``).
+    """
+    problems: List[str] = []
+    if c.abort_connection_option == 0:
+        problems.append(
+            f"{ABORT_CONNECTION_OPTION} abort connection option is 0 (no action): the drive "
+            "would not stop when the master's heartbeat is lost; commission 1..3"
+        )
+    for address in SAFETY_OBJECTS:
+        obj = next(o for o in COMMISSIONING_OBJECTS if o.address == address)
+        value = getattr(c, obj.field)
+        if address not in accepted and value == _factory_value(address):
+            problems.append(
+                f"{obj.description} {address} = {value} {obj.unit} is the factory value: the "
+                "drive bounds nothing itself; commission it (or accept it: "
+                f"accept_factory_values {address})"
+            )
+    return problems
+
+
+def parse_accepted_factory_values(text: str) -> Tuple[ObjectAddress, ...]:
+    """Parse ``accept_factory_values``: objects of :data:`SAFETY_OBJECTS`, comma separated.
+
+    ``0xINDEX[:SUB]``; ``0x607D`` stands for both sub-indexes.
+
+    Raises:
+        ConfigError: another object, or a malformed item.
+    """
+    out: List[ObjectAddress] = []
+    allowed = ", ".join(str(a) for a in SAFETY_OBJECTS)
+    for raw in re.split(r"[,;\s]+", text.strip()):
+        if not raw:
+            continue
+        m = re.match(r"^0[xX]([0-9A-Fa-f]{4})(?::(?:0[xX])?([0-9A-Fa-f]{1,2}))?$", raw)
+        index = int(m[1], 16) if m else -1
+        subs = [a for a in SAFETY_OBJECTS if a.index == index]
+        if m and m[2] is not None:
+            subs = [a for a in subs if a.subindex == int(m[2], 16)]
+        if not subs:
+            raise ConfigError(
+                "accept_factory_values",
+                f"accept_factory_values item {raw!r} is not one of {allowed}",
+            )
+        out.extend(a for a in subs if a not in out)
+    return tuple(out)
 
 
 @dataclass(frozen=True)
