@@ -110,6 +110,7 @@ def test_a_hung_monitor_loop_stops_the_drives(axes, joint_limits, request):
     ):
         time.sleep(0.01)
     stopped_after = time.monotonic() - t_hang
+    print(f"\nall drives stopped {stopped_after:.3f} s after the monitor loop hung")
     for n, sim in rig.sims.drives.items():
         assert sim.model.state in (State402.FAULT, State402.FAULT_REACTION_ACTIVE), (
             n,
