@@ -133,11 +133,12 @@ def test_no_motion_and_no_joint_states_until_home_then_the_axes_are_at_home(tmp_
 
 
 def test_a_homing_error_and_a_homing_timeout_are_reported(tmp_path):
-    # wrist_2 and tool_roll look for the home switch with positive speed: wrist_2's switch lies
-    # the other way (it runs into its hard stop: bit 13), tool_roll's search never ends
+    # wrist_2 looks for the home switch with positive speed, but its switch lies the other way
+    # (it runs into its hard stop: bit 13); tool_roll looks for its negative limit switch,
+    # 413100 qc away, 3.2 s at its speed limit: the 2 s homing_timeout ends it first
     gen, client, proc, log = _sim(
         tmp_path,
-        "-p", "homing_method:=[35, 35, 35, 35, 23, 35, 23]",
+        "-p", "homing_method:=[35, 35, 35, 35, 23, 35, 17]",
         "-p", "homing_speed_scaling:=1.0",
         "-p", "homing_acceleration_scaling:=1.0",
         "-p", "homing_timeout:=2.0",
@@ -204,9 +205,10 @@ def test_a_homing_method_the_epos2_does_not_have_fails_configure(tmp_path):
 
 
 def test_halt_interrupts_a_homing_and_the_node_keeps_publishing_meanwhile(tmp_path):
-    # tool_roll looks for a home switch that lies the other way, with nothing in between
+    # tool_roll looks for its negative limit switch, 413100 qc away (32 s at the default
+    # homing speed, a tenth of its speed limit): still searching when halted
     gen, client, proc, log = _sim(
-        tmp_path, "-p", "homing_method:=[35, 35, 35, 35, 35, 35, 23]", "-p", "homing_timeout:=60.0"
+        tmp_path, "-p", "homing_method:=[35, 35, 35, 35, 35, 35, 17]", "-p", "homing_timeout:=60.0"
     )
     try:
         _activate(client, proc)
