@@ -70,7 +70,7 @@ DRIVER_LAYERS = (
             "flow",
         ),
     ),
-    ("master", ("pacing", "bus", "master")),
+    ("master", ("pacing", "bus", "can_controller", "master")),
     ("device driver", ("controlled_stop", "driver")),
     (
         "node helpers",

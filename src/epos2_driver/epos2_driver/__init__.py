@@ -40,6 +40,7 @@ Master, the bus I/O through the canopen package:
 
 * :mod:`.pacing` - the pacer every frame goes through (bit rate, a full transmit queue retried)
 * :mod:`.bus` - opening a CAN bus with a clear error; the paced, traced network
+* :mod:`.can_controller` - the CAN controller state (error passive, bus-off) from error frames
 * :mod:`.master` - one drive (:class:`Epos2Axis`, IPM set-up :meth:`Epos2Axis.prepare_ipm`)
   and the one lockstep streaming loop (:class:`IpmStreamer`, :meth:`IpmStreamer.run`)
 

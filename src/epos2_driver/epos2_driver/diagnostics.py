@@ -7,7 +7,9 @@ that two robots on one ``/diagnostics`` stay apart (``/robot1/epos2_driver: driv
 Driver entry: ERROR with the configure/activate error or the FAULT reason, WARN with the
 REJECTED reason or, while configured, with the joints that are not referenced (motion of
 them is refused until they are homed), else OK with the lifecycle state; it also counts the
-frames sent, the ENOBUFS answers retried and the frames given up (:func:`bus_values`). Drive
+frames sent, the ENOBUFS answers retried and the frames given up (:func:`bus_values`), and
+says the master's CAN controller state (``can_state``: ``active``, ``passive`` makes the entry
+WARN, ``bus-off`` ERROR; :mod:`.can_controller`). Drive
 entry: ERROR when the drive is lost or in fault (or its EMCY caused the FAULT), when its
 commissioning does not fit (the reason activation is refused), or when its last homing
 failed; WARN before its first status TPDO and while it is not referenced; else OK with its
@@ -178,6 +180,7 @@ def driver_entry(
     unreferenced: Optional[Sequence[str]] = None,
     homing: bool = False,
     bus: Sequence[Tuple[str, str]] = (),
+    can_state: str = "",
 ) -> DiagnosticEntry:
     """The entry of the driver as a whole.
 
@@ -190,6 +193,8 @@ def driver_entry(
         unreferenced: the joints that are not referenced (``None``: not configured).
         homing: a homing is in progress.
         bus: further ``(key, value)`` pairs about the bus (:func:`bus_values`).
+        can_state: the master's CAN controller state (``active``, ``passive``, ``bus-off``;
+            empty: not configured): passive makes the entry WARN, bus-off ERROR.
     """
     level, message = OK, lifecycle_state
     if unreferenced:
@@ -200,6 +205,10 @@ def driver_entry(
             else f"not referenced: {', '.join(unreferenced)}; motion of them is refused until "
             "they are homed (~/home)"
         )
+    if can_state == "passive" and level < WARN:
+        level, message = WARN, f"CAN controller error passive on {hardware_id}"
+    elif can_state == "bus-off":
+        level, message = ERROR, f"CAN controller bus-off on {hardware_id}"
     if last_error:
         level, message = ERROR, last_error
     if motion is not None:
@@ -213,6 +222,7 @@ def driver_entry(
         ("motion_reason", motion.reason if motion else ""),
         ("unreferenced", "" if unreferenced is None else ", ".join(unreferenced)),
         ("homing", "true" if homing else "false"),
+        ("can_state", can_state),
     ) + tuple(bus)
     return DiagnosticEntry(f"{prefix}: driver", hardware_id, level, message, values)
 

@@ -62,6 +62,12 @@ from numpy.typing import ArrayLike
 from hybrid_description import JointLimit
 
 from .bus_admission import bus_budget, check_bus_config, check_bus_load
+from .can_controller import (
+    ControllerBusOff,
+    ControllerState,
+    ControllerStateWatch,
+    state_action,
+)
 from .controlled_stop import (
     POWERED_STATES,
     final_stop_status,
@@ -520,10 +526,13 @@ class Epos2Driver:
         config: joints, node ids, scaling, limits and timing.
         on_status: called with every new :class:`~.motion.MotionStatus` (from driver threads;
             must not block).
+        bus_name: how messages name the interface (``interface:channel``); default the
+            bus's ``channel_info``.
 
     Attributes:
         network: as given.
         config: as given.
+        bus_name: as given.
         trajectories_done: trajectories streamed to the end.
     """
 
@@ -532,9 +541,20 @@ class Epos2Driver:
         network: canopen.Network,
         config: DriverConfig,
         on_status: Optional[Callable[[MotionStatus], None]] = None,
+        *,
+        bus_name: str = "",
     ) -> None:
         self.network = network
         self.config = config
+        bus = getattr(network, "bus", None)
+        self.bus_name = bus_name or str(getattr(bus, "channel_info", "") or "the CAN bus")
+        # the master's CAN controller state (error frames, or bus.state where reported)
+        self._can_watch: Optional[ControllerStateWatch] = None
+        self._can_state = ControllerState.ACTIVE
+        notifier = getattr(network, "notifier", None)
+        if bus is not None and notifier is not None:
+            self._can_watch = ControllerStateWatch(bus)
+            notifier.add_listener(self._can_watch)
         self._on_status = on_status
         self._lock = threading.RLock()
         self._axes: List[Epos2Axis] = []
@@ -578,6 +598,11 @@ class Epos2Driver:
     def lifecycle_state(self) -> DriverState:
         """The driver's life-cycle state."""
         return self._state
+
+    @property
+    def can_state(self) -> ControllerState:
+        """The master's CAN controller state, as the supervision last read it."""
+        return self._can_state
 
     @property
     def motion_status(self) -> MotionStatus:
@@ -1643,6 +1668,7 @@ class Epos2Driver:
             DriveLost,
             DriveLeftOperation,
             TransmitQueueFull,
+            ControllerBusOff,
         ) as exc:
             if not stop.is_set():
                 self._fault(exc, *self._points_of_active(streamer.points_sent))
@@ -1897,7 +1923,8 @@ class Epos2Driver:
 
     # ------------------------------------------------------------------ supervision
     def _check_health(self) -> None:
-        """Raise for a lost drive or a new EMCY (called from the stream and monitor loops)."""
+        """Raise for a lost drive, a new EMCY or a bus-off controller (stream, monitor loops)."""
+        self._check_can_state()
         now = time.monotonic()
         for cfg, axis in zip(self.config.axes, self._axes):
             age = axis.heartbeat_age()
@@ -1928,6 +1955,23 @@ class Epos2Driver:
                 raise new[0]
             if status is not None:
                 self._watch_state(cfg, status)
+
+    def _check_can_state(self) -> None:
+        """Log a change of the CAN controller state; raise while it is bus-off (not faulted)."""
+        watch = self._can_watch
+        if watch is None:
+            return
+        current = watch.state
+        with self._lock:
+            previous, self._can_state = self._can_state, current
+            faulted = self._status.state == MotionState.FAULT or bool(self._fault_reason)
+        action = state_action(previous, current, self.bus_name)
+        if action is None:
+            return
+        if action.fault and not faulted:
+            raise ControllerBusOff(action.message)  # the FAULT status logs it
+        if action.level is not None:
+            logger.log(action.level, "%s", action.message)
 
     def _watch_state(self, cfg: AxisConfig, status: DriveStatus) -> None:
         """Raise when a drive's status TPDO shows a state the driver did not command.
@@ -2004,7 +2048,13 @@ class Epos2Driver:
                     # The stream loop itself may be the one that is late: check from here too.
                     streamer.check_keeping_up()
                 self._check_health()
-            except (DriveLost, DriveLeftOperation, DriveFault, FlowControlError) as exc:
+            except (
+                DriveLost,
+                DriveLeftOperation,
+                DriveFault,
+                FlowControlError,
+                ControllerBusOff,
+            ) as exc:
                 streamer = self._streamer
                 self._fault(exc, *self._points_of_active(streamer.points_sent if streamer else 0))
 

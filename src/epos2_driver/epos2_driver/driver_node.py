@@ -562,7 +562,12 @@ class Epos2DriverNode(LifecycleNode):
                 )
             assert network.notifier is not None  # connected
             network.notifier.add_listener(self._can_logger)
-        self.driver = Epos2Driver(network, self._config, on_status=self._publish_status)
+        self.driver = Epos2Driver(
+            network,
+            self._config,
+            on_status=self._publish_status,
+            bus_name=f"{interface}:{channel}",
+        )
         try:
             self.driver.configure()
         except Exception as exc:
@@ -817,6 +822,7 @@ class Epos2DriverNode(LifecycleNode):
                     unreferenced=driver.unreferenced_joints() if driver is not None else None,
                     homing=driver.homing_in_progress if driver is not None else False,
                     bus=bus_values(getattr(self.network, "pacer", None)),
+                    can_state=driver.can_state.value if driver is not None else "",
                 )
             )
         )

@@ -24,7 +24,13 @@ a SocketCAN interface's:
   ``send_periodic``) enter the same queue and are dropped when it is full, as a periodic
   frame is on SocketCAN; :attr:`SimSocketcanBus.stats` counts them;
 * :meth:`~SimSocketcanBus.stall` stops the draining (fault injection: a bus on which nothing
-  leaves, as with no node acknowledging), :meth:`~SimSocketcanBus.resume` restarts it.
+  leaves, as with no node acknowledging), :meth:`~SimSocketcanBus.resume` restarts it;
+* :meth:`~SimSocketcanBus.set_state` sets the controller state (fault injection: error passive
+  ``can.BusState.PASSIVE``, bus-off ``can.BusState.ERROR``, back to ``ACTIVE``) the way
+  SocketCAN reports it: an error frame the kernel sends on the change (``linux/can/error.h``)
+  arrives on this bus; ``bus.state`` stays ``ACTIVE``, as python-can's ``socketcan`` interface
+  has it. Only the report changes: a bus-off controller that also stops sending is
+  ``set_state(ERROR)`` with :meth:`~SimSocketcanBus.stall`.
 
 The interface is registered as ``sim_socketcan`` with :func:`epos2_driver.bus.register_interface`
 when this module is imported (``import epos2_sim`` does), so the driver node opens it by name
@@ -165,6 +171,7 @@ class SimSocketcanBus(VirtualBus):
         self._head_done: Optional[float] = None
         self._wire_free = -1.0e18
         self._stalled = False
+        self._controller_state = can.BusState.ACTIVE
         self._closed = False
         self._stats = TxQueueStats()
         self._frame_time = [frame_bits(n) / bitrate for n in range(MAX_DATA_BYTES + 1)]
@@ -316,6 +323,41 @@ class SimSocketcanBus(VirtualBus):
             self._head_done = None
             self._wire_free = now
             self._cond.notify()
+
+    def set_state(self, state: can.BusState) -> None:
+        """Report the controller state ``state`` as SocketCAN does: by an error frame.
+
+        Error passive: ``CAN_ERR_CRTL | CAN_ERR_CNT`` with ``CAN_ERR_CRTL_TX_PASSIVE`` (tx error
+        counter 128); bus-off: ``CAN_ERR_BUSOFF``; error active: ``CAN_ERR_CRTL_ACTIVE`` after
+        error passive, ``CAN_ERR_RESTARTED`` after bus-off. Setting the current state sends
+        nothing.
+        """
+        previous, self._controller_state = self._controller_state, state
+        if state is previous:
+            return
+        if state is can.BusState.ERROR:
+            can_id, data = 0x040, bytes(8)  # CAN_ERR_BUSOFF
+        elif state is can.BusState.PASSIVE:
+            can_id, data = 0x204, bytes([0, 0x20, 0, 0, 0, 0, 128, 0])  # CRTL|CNT, TX_PASSIVE
+        elif previous is can.BusState.ERROR:
+            can_id, data = 0x100, bytes(8)  # CAN_ERR_RESTARTED
+        else:
+            can_id, data = 0x204, bytes([0, 0x40, 0, 0, 0, 0, 0, 0])  # CRTL|CNT, CRTL_ACTIVE
+        self.queue.put(
+            can.Message(
+                arbitration_id=can_id,
+                is_extended_id=False,
+                is_error_frame=True,
+                data=data,
+                timestamp=time.time(),
+                channel=self.channel_id,
+            )
+        )
+
+    @property
+    def controller_state(self) -> can.BusState:
+        """The state :meth:`set_state` last set (``ACTIVE`` at first)."""
+        return self._controller_state
 
     @property
     def stalled(self) -> bool:
