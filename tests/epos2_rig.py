@@ -89,7 +89,12 @@ class Rig:
         self.frames = []
         self.sims.network.notifier.add_listener(_Recorder(self.frames))  # what reaches the drives
         self.statuses = []
-        self.driver = Epos2Driver(self.network, cfg, on_status=self.statuses.append)
+        self.driver = Epos2Driver(
+            self.network,
+            cfg,
+            on_status=self.statuses.append,
+            bus_name=f"sim_socketcan:{self.channel}",
+        )
 
     def pvt_frames(self):
         return [f for f in self.frames if 0x201 <= f[0] <= 0x207]

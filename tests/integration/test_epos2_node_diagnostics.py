@@ -137,6 +137,7 @@ def test_injected_fault_on_diagnostics_and_cleared_by_recover(sim):
     assert driver.message == "active"
     assert _values(driver)["motion_state"] == "IDLE"
     assert _values(driver)["motion_reason"] == "recovered"
+    assert _values(driver)["can_state"] == "active"  # the master's CAN controller
 
     # and a new trajectory runs to its end
     n = _move(client)
