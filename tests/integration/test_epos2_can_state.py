@@ -90,6 +90,7 @@ def test_bus_off_mid_motion_halts_every_drive_and_faults_naming_the_interface(
     assert status.reason.startswith(f"CAN controller bus-off on sim_socketcan:{rig.channel}: ")
     assert "all drives halted" in status.reason, status
     assert status.points_sent < status.points_total, status
+    print(f"FAULT: {status.reason}")  # docs/driver.md section 10 quotes it
     assert rig.driver.can_state is ControllerState.BUS_OFF
     # every drive was halted (0x010F) and stays in Operation enabled, none faulted
     assert _wait_for(lambda: all(not s.model.ip_active for s in rig.sims.drives.values()))
