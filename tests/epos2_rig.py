@@ -105,6 +105,16 @@ class Rig:
         self.sims.close()
 
 
+def active_rig(axes, joint_limits, request, home=HOME, **config):
+    """A :class:`Rig` whose driver is configured and activated, closed at the test's end
+    (``request`` is the test's pytest request); ``config`` goes to :class:`Rig`."""
+    rig = Rig(axes, joint_limits, home=home, **config)
+    request.addfinalizer(rig.close)
+    rig.driver.configure()
+    rig.driver.activate()
+    return rig
+
+
 class _Recorder(can.Listener):
     def __init__(self, out):
         self.out = out

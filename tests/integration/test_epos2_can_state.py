@@ -11,7 +11,7 @@ import logging
 import time
 
 import can
-from epos2_rig import RELAXED, Rig
+from epos2_rig import RELAXED, active_rig
 
 from epos2_driver.can_controller import ControllerState
 from epos2_driver.motion import MotionState
@@ -22,14 +22,6 @@ from hybrid_trajectory import plan_linear
 robot = load_robot()
 E_HOME = robot.forward(robot.home_joints)
 DRIVER_LOG = "epos2_driver.driver"
-
-
-def _rig(axes, joint_limits, request, home):
-    rig = Rig(axes, joint_limits, home=home, **RELAXED)
-    request.addfinalizer(rig.close)
-    rig.driver.configure()
-    rig.driver.activate()
-    return rig
 
 
 def _line():
@@ -58,7 +50,7 @@ def test_error_passive_mid_motion_warns_once_and_the_motion_finishes(
 ):
     caplog.set_level(logging.INFO, logger=DRIVER_LOG)
     plan = _line()
-    rig = _rig(axes, joint_limits, request, plan.positions[0])
+    rig = active_rig(axes, joint_limits, request, plan.positions[0], **RELAXED)
     rig.driver.submit(robot.joint_names, plan.times[1:], plan.positions[1:], plan.velocities[1:])
     assert _wait_for(lambda: any(s.state == MotionState.MOVING for s in rig.statuses))
     rig.bus.set_state(can.BusState.PASSIVE)
@@ -80,7 +72,7 @@ def test_bus_off_mid_motion_halts_every_drive_and_faults_naming_the_interface(
     axes, joint_limits, request
 ):
     plan = _line()
-    rig = _rig(axes, joint_limits, request, plan.positions[0])
+    rig = active_rig(axes, joint_limits, request, plan.positions[0], **RELAXED)
     rig.driver.submit(robot.joint_names, plan.times[1:], plan.positions[1:], plan.velocities[1:])
     assert _wait_for(lambda: any(s.state == MotionState.MOVING for s in rig.statuses))
     rig.bus.set_state(can.BusState.ERROR)
@@ -109,7 +101,7 @@ def test_bus_off_mid_motion_halts_every_drive_and_faults_naming_the_interface(
 
 
 def test_bus_off_while_idle_is_a_fault_too(axes, joint_limits, request):
-    rig = _rig(axes, joint_limits, request, robot.home_joints)
+    rig = active_rig(axes, joint_limits, request, robot.home_joints, **RELAXED)
     rig.bus.set_state(can.BusState.ERROR)
     assert _wait_for(lambda: rig.driver.motion_status.state == MotionState.FAULT)
     status = rig.driver.motion_status

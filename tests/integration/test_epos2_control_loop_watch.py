@@ -12,7 +12,7 @@ import threading
 import time
 
 import can
-from epos2_rig import Rig
+from epos2_rig import active_rig
 
 from epos2_driver.master import BusProducers
 from epos2_driver.protocol.cia402 import State402
@@ -86,11 +86,8 @@ def test_a_full_queue_drops_a_periodic_frame_and_counts_it():
 
 
 def test_a_hung_monitor_loop_stops_the_drives(axes, joint_limits, request):
-    rig = Rig(axes, joint_limits, home=robot.home_joints, master_heartbeat_timeout=0.3)
-    request.addfinalizer(rig.close)
+    rig = active_rig(axes, joint_limits, request, robot.home_joints, master_heartbeat_timeout=0.3)
     d = rig.driver
-    d.configure()
-    d.activate()
     time.sleep(0.3)
     assert all(s.model.state is State402.OPERATION_ENABLED for s in rig.sims.drives.values())
     hang = threading.Event()

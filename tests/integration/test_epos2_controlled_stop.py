@@ -12,7 +12,7 @@ demand speed at the step where its power stage went off.
 import time
 
 import numpy as np
-from epos2_rig import RELAXED, Rig
+from epos2_rig import RELAXED, active_rig
 
 from epos2_driver.controlled_stop import POWERED_STATES
 from epos2_driver.motion import MotionState
@@ -42,17 +42,15 @@ class _PowerOffWatch:
 
 
 def _moving_rig(axes, joint_limits, request):
-    rig = Rig(
+    rig = active_rig(
         axes,
         joint_limits,
-        home=robot.home_joints,
+        request,
+        robot.home_joints,
         commissioning={SLOW_NODE: {PROFILE_DECELERATION: 20}},
         coordinated_halt=False,  # each drive halts with its own 0x6084
         **RELAXED,
     )
-    request.addfinalizer(rig.close)
-    rig.driver.configure()
-    rig.driver.activate()
     end = E_HOME.copy()
     end[1, 3] += 0.05
     plan = plan_linear(robot, E_HOME, end, period=0.01)

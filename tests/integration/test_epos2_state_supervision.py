@@ -11,7 +11,7 @@ drives' own time, as ``~/sim/inject_stop`` does from ROS.
 import time
 
 import pytest
-from epos2_rig import RELAXED, Rig
+from epos2_rig import RELAXED, active_rig
 
 from epos2_driver.motion import MotionState
 from epos2_driver.protocol.cia402 import State402
@@ -40,14 +40,6 @@ class _StopAt:
             self.done_at = time.monotonic()
 
 
-def _rig(axes, joint_limits, request, home):
-    rig = Rig(axes, joint_limits, home=home, **RELAXED)
-    request.addfinalizer(rig.close)
-    rig.driver.configure()
-    rig.driver.activate()
-    return rig
-
-
 def _line():
     end = E_HOME.copy()
     end[1, 3] += 0.05
@@ -68,7 +60,7 @@ def test_a_drive_that_stops_mid_motion_without_emcy_halts_all_and_is_named(
     axes, joint_limits, request, kind
 ):
     plan = _line()
-    rig = _rig(axes, joint_limits, request, plan.positions[0])
+    rig = active_rig(axes, joint_limits, request, plan.positions[0], **RELAXED)
     stop = _StopAt(rig.sims, STOPPED_NODE, kind, plan.duration * 400.0)
     rig.sims.clock.drives.append(stop)
     request.addfinalizer(lambda: rig.sims.clock.drives.remove(stop))
@@ -93,7 +85,7 @@ def test_a_drive_that_stops_mid_motion_without_emcy_halts_all_and_is_named(
 def test_a_drive_disabled_while_idle_is_a_fault_and_recover_brings_it_back(
     axes, joint_limits, request
 ):
-    rig = _rig(axes, joint_limits, request, robot.home_joints)
+    rig = active_rig(axes, joint_limits, request, robot.home_joints, **RELAXED)
     time.sleep(0.2)
     assert rig.driver.motion_status.state == MotionState.IDLE
     rig.sims.drives[2].inject_stop("disable")
@@ -111,7 +103,7 @@ def test_a_drive_disabled_while_idle_is_a_fault_and_recover_brings_it_back(
 
 
 def test_a_fault_whose_emcy_was_lost_is_seen_in_the_statusword(axes, joint_limits, request):
-    rig = _rig(axes, joint_limits, request, robot.home_joints)
+    rig = active_rig(axes, joint_limits, request, robot.home_joints, **RELAXED)
     drive = rig.sims.drives[6]
     with drive._lock:  # the EMCY frame lost on the bus: the state alone changes
         drive.model.state = State402.FAULT
@@ -125,7 +117,7 @@ def test_a_fault_whose_emcy_was_lost_is_seen_in_the_statusword(axes, joint_limit
 
 def test_normal_motion_halt_and_recover_raise_no_false_fault(axes, joint_limits, request):
     plan = _line()
-    rig = _rig(axes, joint_limits, request, plan.positions[0])
+    rig = active_rig(axes, joint_limits, request, plan.positions[0], **RELAXED)
     rig.driver.submit(robot.joint_names, plan.times[1:], plan.positions[1:], plan.velocities[1:])
     assert rig.driver.wait(plan.duration + 5.0).state == MotionState.FINISHED
     back = plan_linear(robot, robot.forward(plan.positions[-1]), E_HOME, period=0.01)

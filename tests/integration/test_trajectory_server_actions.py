@@ -10,7 +10,6 @@ goal preempts a running one; a MoveJoints goal; SIGINT ends the server with exit
 parameter ends it with exit code 2 and one line naming the key.
 """
 
-import os
 import signal
 import time
 
@@ -19,18 +18,18 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import NAMES, recover_if_faulted, sim_process  # noqa: E402
+from epos2_node_client import NAMES, recover_if_faulted  # noqa: E402
 from ros_helpers import call  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     ABORTED,
     CANCELED,
     SUCCEEDED,
-    ServerClient,
     joint_goal,
     linear_goal,
     own_domain,
     server_process,
+    server_stack,
 )
 
 from hybrid_interfaces.action import MoveLinear  # noqa: E402
@@ -66,22 +65,11 @@ LINE_END[1, 3] += 0.1
 def stack(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("trajectory_server")
     domain = own_domain(17)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("trajectory_server_test_client", context=ctx)
-    driver = sim_process(tmp, f"trajsrv-{os.getpid()}")
-    server = server_process(tmp, "-p", f"default_period:={PERIOD}")
-    client = ServerClient(node)
     try:
-        client.wait_until_up(driver)
-        client.wait_for_server(server)
-        yield client, driver, server
+        yield from server_stack(
+            tmp, "trajsrv", server_args=["-p", f"default_period:={PERIOD}"], wait_active=False
+        )
     finally:
-        server.stop()
-        driver.stop()
-        client.close()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
         domain.undo()
 
 

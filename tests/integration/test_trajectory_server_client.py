@@ -13,14 +13,14 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, List, Optional, TypeVar
+from typing import Any, Callable, List, Optional, Sequence, TypeVar
 
 import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import NodeClient, starved  # noqa: E402
+from epos2_node_client import NodeClient, sim_process, starved  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from ros_helpers import NodeProcess, call, share  # noqa: E402
@@ -231,3 +231,38 @@ class ServerClient(NodeClient):
     def trajectory_seqs(self) -> int:
         """The highest trajectory number the driver has reported so far."""
         return max((s.trajectory_seq for s in self.statuses), default=0)
+
+
+def server_stack(
+    tmp,
+    name: str,
+    driver_args: Sequence[str] = (),
+    server_args: Sequence[str] = (),
+    wait_active: bool = True,
+):
+    """Generator body of a module fixture: the installed epos2_driver_sim and trajectory_server
+    up, yields ``(ServerClient, driver process, server process)``.
+
+    The driver runs on its own ``can_channel`` (``name`` and the pid) with ``driver_args``
+    (more ``-p`` pairs), the server with ``server_args``; the client node ``<name>_client`` has
+    its own rclpy context, shut down afterwards. ``wait_active``: also wait until the driver
+    is active (with ``autostart:=true``).
+    """
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node(f"{name}_client", context=ctx)
+    driver = sim_process(tmp, f"{name}-{os.getpid()}", driver_args)
+    server = server_process(tmp, *server_args)
+    client = ServerClient(node)
+    try:
+        client.wait_until_up(driver)
+        client.wait_for_server(server)
+        if wait_active:
+            client.wait_for(lambda: client.state() == "active", 30.0, "the driver active")
+        yield client, driver, server
+    finally:
+        server.stop()
+        driver.stop()
+        client.close()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)

@@ -18,7 +18,6 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import sim_process  # noqa: E402
 from lifecycle_msgs.msg import State  # noqa: E402
 from lifecycle_msgs.srv import GetState  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
@@ -27,10 +26,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E
 from sensor_msgs.msg import JointState  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
     ABORTED,
-    ServerClient,
     linear_goal,
     own_domain,
     server_process,
+    server_stack,
 )
 from trajectory_msgs.msg import JointTrajectory  # noqa: E402
 
@@ -160,12 +159,9 @@ LEG_A_COUNT_LOWER = -230000
 def stack(domain, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("trajectory_server_drivers")
     lower = [LEG_A_COUNT_LOWER, -350000, -350000, -352000, -380000, -270000, -405000]
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("trajectory_server_drivers_client", context=ctx)
-    driver = sim_process(
+    yield from server_stack(
         tmp,
-        f"drivers-{os.getpid()}",
+        "drivers",
         [
             "-p",
             "autostart:=true",
@@ -174,20 +170,8 @@ def stack(domain, tmp_path_factory):
             "-p",
             f"actuators.count_lower:=[{', '.join(str(v) for v in lower)}]",
         ],
+        ["-p", "default_period:=0.02"],
     )
-    server = server_process(tmp, "-p", "default_period:=0.02")
-    client = ServerClient(node)
-    try:
-        client.wait_until_up(driver)
-        client.wait_for_server(server)
-        client.wait_for(lambda: client.state() == "active", 30.0, "the driver active")
-        yield client, driver, server
-    finally:
-        server.stop()
-        driver.stop()
-        client.close()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
 
 
 def test_a_refusal_a_later_start_cannot_change_aborts_at_once_with_the_drivers_reason(stack):

@@ -16,14 +16,13 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
-from epos2_node_client import sim_process, starved  # noqa: E402
+from epos2_node_client import starved  # noqa: E402
 from ros_helpers import NodeProcess, share  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from test_trajectory_server_client import (  # noqa: E402
-    ServerClient,
     call,
     own_domain,
-    server_process,
+    server_stack,
 )
 
 from hybrid_kinematics import load_robot  # noqa: E402
@@ -87,30 +86,12 @@ def test_ik_client_says_when_no_server_runs(domain):
 @pytest.fixture(scope="module")
 def stack(domain, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("examples")
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("examples_test_client", context=ctx)
     # the simulated drives share the driver's process: on a loaded machine their heartbeats
     # and status TPDOs come later than real drives' (sim_process allows for it, as the other
     # end-to-end tests and bringup_sim.yaml do); the drives' watch of the master's too
-    driver = sim_process(
-        tmp,
-        f"examples-{os.getpid()}",
-        ["-p", "autostart:=true", "-p", "master_heartbeat_timeout:=1.0"],
+    yield from server_stack(
+        tmp, "examples", ["-p", "autostart:=true", "-p", "master_heartbeat_timeout:=1.0"]
     )
-    server = server_process(tmp)
-    client = ServerClient(node)
-    try:
-        client.wait_until_up(driver)
-        client.wait_for_server(server)
-        client.wait_for(lambda: client.state() == "active", 30.0, "the driver active")
-        yield client, driver, server
-    finally:
-        server.stop()
-        driver.stop()
-        client.close()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
 
 
 def test_move_tool_goes_there_and_back(stack):
