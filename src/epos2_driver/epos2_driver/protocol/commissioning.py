@@ -206,6 +206,9 @@ STANDARD_UNITS: Tuple[Tuple[str, int], ...] = (
 )
 
 _BY_FIELD: Dict[str, CommissioningObject] = {o.field: o for o in COMMISSIONING_OBJECTS}
+_BY_ADDRESS: Dict[ObjectAddress, CommissioningObject] = {
+    o.address: o for o in COMMISSIONING_OBJECTS
+}
 
 
 @dataclass(frozen=True)
@@ -367,7 +370,7 @@ def safety_problems(c: DriveCommissioning, accepted: Sequence[ObjectAddress] = (
             "would not stop when the master's heartbeat is lost; commission 1..3"
         )
     for address in SAFETY_OBJECTS:
-        obj = next(o for o in COMMISSIONING_OBJECTS if o.address == address)
+        obj = _BY_ADDRESS[address]
         value = getattr(c, obj.field)
         if address not in accepted and value == _factory_value(address):
             problems.append(

@@ -22,9 +22,10 @@ enforced, the meaning of the polarity words and of the sensor type codes.
 
 from __future__ import annotations
 
+import copy
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, Optional, Tuple, Union
+from typing import Iterator, Optional, Union
 
 import canopen
 from canopen import objectdictionary as cod
@@ -92,13 +93,20 @@ def _variables(od: ObjectDictionary) -> Iterator[ODVariable]:
 
 
 def load_dcf(node_id: int = 0) -> ObjectDictionary:
-    """The EPOS2's dictionary for node ``node_id`` (``$NODEID`` values resolved).
+    """The EPOS2's dictionary for node ``node_id`` (``$NODEID`` values resolved), a copy.
+
+    The file is parsed once per node id; every caller gets a copy of its own to change.
 
     Every variable's ``default`` is its power-on value: the DCF's DefaultValue, else its
     ParameterValue (objects without a default: the identity, versions, a few settings). The
     ParameterValues themselves (the settings of the drive Maxon's file was made from) are
     dropped: canopen would take them for this drive's.
     """
+    return copy.deepcopy(_parsed(node_id))
+
+
+@lru_cache(maxsize=None)
+def _parsed(node_id: int) -> ObjectDictionary:
     od = canopen.import_od(str(DCF_PATH), node_id)
     od.node_id = node_id
     for var in _variables(od):
@@ -108,10 +116,9 @@ def load_dcf(node_id: int = 0) -> ObjectDictionary:
     return od
 
 
-@lru_cache(maxsize=1)
 def _reference() -> ObjectDictionary:
     """The dictionary for node 0, shared by the look-ups below (never modified)."""
-    return load_dcf(0)
+    return _parsed(0)
 
 
 def find_entry(index: int, subindex: int = 0) -> Optional[ODVariable]:
@@ -140,10 +147,6 @@ def power_on_value(entry: ODVariable, node_id: int = 0) -> Union[int, str, None]
     if entry.relative and isinstance(value, int):
         value += node_id
     return value
-
-
-def _limits(entry: ODVariable) -> Tuple[Optional[int], Optional[int]]:
-    return entry.min, entry.max
 
 
 def abort_code_for_read(index: int, subindex: int) -> Optional[int]:
@@ -198,7 +201,7 @@ def abort_code_for_write(
     if len(data) != size:
         return SDO_ABORT_LENGTH_MISMATCH
     value = int.from_bytes(data, "little", signed=entry.data_type in cod.SIGNED_TYPES)
-    low, high = _limits(entry)
+    low, high = entry.min, entry.max
     if high is not None and value > high:
         return SDO_ABORT_VALUE_TOO_HIGH
     if low is not None and value < low:
