@@ -32,7 +32,12 @@ from .paths import JointPath, LinearToolPath, PathSample, RollProfile
 from .plan import Plan
 from .time_laws import POLYNOMIAL_LAWS, time_optimal
 from .timing import SegmentLimits, minimum_duration
-from .validation import MotionSamples, validate_interpolation, validate_samples
+from .validation import (
+    MotionSamples,
+    outside_limits_error,
+    validate_interpolation,
+    validate_samples,
+)
 
 __all__ = [
     "LINEAR_TIME_LAWS",
@@ -682,16 +687,8 @@ def plan_joints(
                 f"the {which} joints have no pose: {exc}", time=time
             ) from None
         if found:
-            v = found[0]
-            raise UnreachablePathError(
-                f"the {which} joints are outside the robot's limits",
-                time=time,
-                joint=v.name,
-                limit="position" if v.limit is not None else "",
-                value=v.value,
-                bound=v.bound,
-                source=v.source,
-                detail="; ".join(str(x) for x in found),
+            raise outside_limits_error(
+                f"the {which} joints are outside the robot's limits", time, found
             )
     path = JointPath(robot, q0, q1)
     dense = req.max_deviation is not None

@@ -18,11 +18,11 @@ failing sample, naming its time, the joint or limit, and the value.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from hybrid_kinematics import HybridRobot
+from hybrid_kinematics import HybridRobot, LimitViolation
 
 from .errors import (
     BranchJumpError,
@@ -78,16 +78,27 @@ def _unreachable(robot: HybridRobot, s: MotionSamples, k: int) -> PlanningError:
     found = robot.check_limits(q, platform=s.platform[k])
     if not found:  # a tolerance edge: report the closest limit anyway
         return UnreachablePathError("the path leaves the robot's limits", time=t)
+    return outside_limits_error("the path leaves the robot's limits", t, found[:1])
+
+
+def outside_limits_error(
+    message: str, time: Optional[float], found: Sequence[LimitViolation]
+) -> UnreachablePathError:
+    """The refusal of joints outside the robot's limits.
+
+    It names the first violation's joint, value, bound and the bound's source; ``detail``
+    lists every violation of ``found`` (not empty).
+    """
     v = found[0]
     return UnreachablePathError(
-        "the path leaves the robot's limits",
-        time=t,
+        message,
+        time=time,
         joint=v.name,
         limit="position" if v.limit is not None else "",
         value=v.value,
         bound=v.bound,
         source=v.source,
-        detail=str(v),
+        detail="; ".join(str(x) for x in found),
     )
 
 
